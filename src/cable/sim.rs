@@ -1,0 +1,179 @@
+//! Time simulation of the chain behind a ship.
+
+use nalgebra::Vector2;
+
+use super::chain::{ArrayPose, ChainModel, Workspace};
+use super::integrate::{self, Method, OdeSystem, Stats};
+use crate::error::{Error, Result};
+use crate::ship::{ShipState, Trajectory};
+
+/// Integrator settings of a cable simulation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IntegratorSettings {
+    /// Method and tolerances.
+    pub method: Method,
+    /// An accepted step with any link angular rate above this (rad/s) is a divergence.
+    pub max_angular_rate: f64,
+}
+
+impl Default for IntegratorSettings {
+    fn default() -> Self {
+        IntegratorSettings {
+            method: Method::default(),
+            max_angular_rate: 10.0,
+        }
+    }
+}
+
+/// The chain behind a trajectory as a first-order system: `y = [theta; thetadot]`.
+pub struct ChainSystem<'a> {
+    model: &'a ChainModel,
+    ship: &'a dyn Trajectory,
+    ws: Workspace,
+    max_rate: f64,
+}
+
+impl<'a> ChainSystem<'a> {
+    /// Wraps a model and a trajectory; `max_rate` (rad/s) bounds physical angular rates.
+    pub fn new(model: &'a ChainModel, ship: &'a dyn Trajectory, max_rate: f64) -> Self {
+        ChainSystem {
+            model,
+            ship,
+            ws: Workspace::default(),
+            max_rate,
+        }
+    }
+}
+
+impl OdeSystem for ChainSystem<'_> {
+    fn dim(&self) -> usize {
+        2 * self.model.len()
+    }
+
+    fn rhs(&mut self, t: f64, piece: usize, y: &[f64], dydt: &mut [f64]) {
+        let n = self.model.len();
+        let st = self.ship.state_in(t, piece);
+        let (theta, thetadot) = y.split_at(n);
+        let (dth, dthd) = dydt.split_at_mut(n);
+        dth.copy_from_slice(thetadot);
+        self.model
+            .accelerations(st.vel, st.acc, theta, thetadot, &mut self.ws, dthd);
+    }
+
+    fn check(&self, y: &[f64]) -> Option<String> {
+        let n = self.model.len();
+        if let Some(i) = y.iter().position(|v| !v.is_finite()) {
+            return Some(format!(
+                "link {} {} is not finite",
+                (i % n) + 1,
+                if i < n { "angle" } else { "angular rate" }
+            ));
+        }
+        let (k, w) = y[n..]
+            .iter()
+            .enumerate()
+            .map(|(k, w)| (k, w.abs()))
+            .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+        (w > self.max_rate).then(|| {
+            format!(
+                "link {} turns at {w:.3e} rad/s, above the physical bound of {} rad/s \
+                 ([integrator] max_angular_rate_rad_s)",
+                k + 1,
+                self.max_rate
+            )
+        })
+    }
+}
+
+/// The straight-trailing initial state: every link behind the tow point along the reverse of
+/// the ship's course at `t0`, at rest relative to the ship (an exact equilibrium of a
+/// straight constant-speed tow without current).
+pub fn straight_initial_state(model: &ChainModel, ship_at_t0: &ShipState) -> Vec<f64> {
+    let behind = ship_at_t0.course_math() + std::f64::consts::PI;
+    let n = model.len();
+    let mut y = vec![0.0; 2 * n];
+    y[..n].fill(behind);
+    y
+}
+
+/// One recorded instant of a simulation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sample {
+    /// Ship state.
+    pub ship: ShipState,
+    /// Link angles (mathematical, radians).
+    pub theta: Vec<f64>,
+    /// Link angular rates, rad/s.
+    pub thetadot: Vec<f64>,
+}
+
+/// The result of [`simulate`]: the chain at each requested time.
+#[derive(Debug, Clone)]
+pub struct CableRun {
+    /// Samples, one per requested time.
+    pub samples: Vec<Sample>,
+    /// Integrator counters.
+    pub stats: Stats,
+}
+
+impl CableRun {
+    /// Node positions of sample `i`.
+    pub fn nodes(&self, model: &ChainModel, i: usize) -> Vec<Vector2<f64>> {
+        model.nodes(self.samples[i].ship.pos, &self.samples[i].theta)
+    }
+
+    /// Array pose of sample `i`.
+    pub fn pose(&self, model: &ChainModel, i: usize) -> ArrayPose {
+        model.array_pose(&self.nodes(model, i))
+    }
+
+    /// Array poses of every sample.
+    pub fn poses(&self, model: &ChainModel) -> Vec<ArrayPose> {
+        (0..self.samples.len())
+            .map(|i| self.pose(model, i))
+            .collect()
+    }
+}
+
+/// Simulates the chain behind `ship` from the straight-trailing state at `times[0]` and
+/// records it at every time in `times` (sorted, strictly increasing).
+pub fn simulate(
+    model: &ChainModel,
+    ship: &dyn Trajectory,
+    times: &[f64],
+    settings: &IntegratorSettings,
+) -> Result<CableRun> {
+    let Some(&t0) = times.first() else {
+        return Ok(CableRun {
+            samples: Vec::new(),
+            stats: Stats::default(),
+        });
+    };
+    if times.windows(2).any(|w| !(w[1] > w[0])) {
+        return Err(Error::invalid(
+            "simulation",
+            "times",
+            "output times must increase strictly",
+        ));
+    }
+    let y0 = straight_initial_state(model, &ship.state(t0));
+    let mut sys = ChainSystem::new(model, ship, settings.max_angular_rate);
+    let n = model.len();
+    let mut samples = Vec::with_capacity(times.len());
+    let stats = integrate::integrate(
+        &mut sys,
+        t0,
+        &y0,
+        ship.breakpoints(),
+        times,
+        settings.method,
+        |t, y| {
+            samples.push(Sample {
+                ship: ship.state(t),
+                theta: y[..n].to_vec(),
+                thetadot: y[n..].to_vec(),
+            });
+        },
+    )?;
+    Ok(CableRun { samples, stats })
+}

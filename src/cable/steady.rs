@@ -1,0 +1,1 @@
+//! Steady state of the towed system at constant speed (vertical plane).

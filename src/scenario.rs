@@ -1,0 +1,644 @@
+//! Scenario files: schema, defaults, validation, and the embedded default.
+//!
+//! A scenario is a TOML file. Every table rejects unknown keys; every value is validated once,
+//! when the file is loaded, and an error names the file, the field (as a dotted path such as
+//! `cable.sections[1].length_m`) and what is allowed. Units are in the key names; at this
+//! interface speeds are in knots and angles in nautical degrees (clockwise from north),
+//! everything else SI.
+//!
+//! ```toml
+//! [water]
+//! density_kg_m3 = 1000.0        # default 1025 (sea water)
+//! current_speed_kn = 0.0        # default 0: no current
+//! current_toward_deg = 0.0      # nautical direction the current flows towards; default 0
+//!
+//! [ship]
+//! x_m = 0.0                     # start position at t = 0; default 0
+//! y_m = 0.0
+//! speed_kn = 5.0                # required unless track_file is given
+//! course_deg = 140.0            # required unless track_file is given
+//! # track_file = "nav.csv"      # optional recorded track (t_s,x_m,y_m), relative to this file
+//! # track_sigma_m = 0.0         # standard deviation of the recorded fixes; 0 interpolates
+//! [[ship.legs]]
+//! kind = "hold"                 # hold the course ...
+//! duration_s = 720.0            # ... for this long
+//! [[ship.legs]]
+//! kind = "turn"                 # turn at a constant rate ...
+//! to_course_deg = 20.0          # ... to this course,
+//! rate_deg_per_min = 30.0       # ... at this rate (> 0),
+//! direction = "port"            # "port" | "starboard" | "shortest" (default "shortest")
+//!
+//! [cable]
+//! drag = "morison"              # "morison" (default) | "paper"
+//! quadrature_points = 5         # Gauss-Legendre points per link, 1..=64; default 5
+//! [[cable.sections]]            # from the tow point aft
+//! name = "tow cable"
+//! length_m = 723.0
+//! diameter_m = 0.041
+//! mass_per_length_kg_m = 2.33
+//! cdn = 2.0                     # normal drag coefficient
+//! cdt = 0.015                   # tangential drag coefficient (on pi D)
+//! ca = 1.0                      # normal added-mass coefficient; default 1
+//! links = 20                    # equal rigid links; default 10
+//! array = false                 # exactly one section is the array; default false
+//!
+//! [integrator]
+//! method = "adaptive"           # "adaptive" (Dormand-Prince 5(4), default) | "rk4"
+//! rel_tol = 1e-6                # adaptive: relative tolerance; default 1e-6
+//! abs_tol = 1e-6                # adaptive: absolute tolerance, rad and rad/s; default 1e-6
+//! max_step_s = 10.0             # adaptive: largest step, s; default 10
+//! dt_s = 0.1                    # rk4: fixed step, s; default 0.1
+//! max_angular_rate_rad_s = 10.0 # a link rate above this is a divergence; default 10
+//!
+//! [simulation]
+//! duration_s = 1800.0           # default 1800
+//! every_s = 10.0                # output interval of `simulate`; default 10
+//! ```
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::Vector2;
+use serde::{Deserialize, Serialize};
+
+use crate::cable::{ChainModel, DragLaw, IntegratorSettings, Method, SectionProps};
+use crate::error::{Error, Result};
+use crate::quadrature;
+use crate::ship::{FieldError, Leg, NavTrack, Schedule, Trajectory, TurnDirection};
+use crate::units;
+
+/// The seed paper's scenario, embedded in the binary as the default.
+pub const PAPER_TOML: &str = include_str!("../scenarios/paper.toml");
+
+/// Name used in messages for the embedded default scenario.
+pub const PAPER_NAME: &str = "<embedded scenarios/paper.toml>";
+
+/// Water properties.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct WaterSpec {
+    /// Density, kg/m^3 (default 1025, sea water; the paper uses 1000).
+    #[serde(default = "default_density")]
+    pub density_kg_m3: f64,
+    /// Uniform current speed, knots (default 0).
+    #[serde(default)]
+    pub current_speed_kn: f64,
+    /// Direction the current flows towards, nautical degrees (default 0).
+    #[serde(default)]
+    pub current_toward_deg: f64,
+}
+
+fn default_density() -> f64 {
+    1025.0
+}
+
+impl Default for WaterSpec {
+    fn default() -> Self {
+        WaterSpec {
+            density_kg_m3: default_density(),
+            current_speed_kn: 0.0,
+            current_toward_deg: 0.0,
+        }
+    }
+}
+
+/// A leg of the ship's schedule.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum LegSpec {
+    /// Hold the current course.
+    Hold {
+        /// Duration, s.
+        duration_s: f64,
+    },
+    /// Turn at a constant rate to a new course.
+    Turn {
+        /// Final course, nautical degrees.
+        to_course_deg: f64,
+        /// Turn rate, degrees per minute (> 0).
+        rate_deg_per_min: f64,
+        /// Turn direction (default shortest).
+        #[serde(default = "default_direction")]
+        direction: TurnDirection,
+    },
+}
+
+fn default_direction() -> TurnDirection {
+    TurnDirection::Shortest
+}
+
+/// The ship (tow point).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShipSpec {
+    /// Start position east, m (default 0).
+    #[serde(default)]
+    pub x_m: f64,
+    /// Start position north, m (default 0).
+    #[serde(default)]
+    pub y_m: f64,
+    /// Speed, knots.
+    #[serde(default)]
+    pub speed_kn: Option<f64>,
+    /// Initial course, nautical degrees.
+    #[serde(default)]
+    pub course_deg: Option<f64>,
+    /// Legs flown in order from t = 0; the last course is held afterwards.
+    #[serde(default)]
+    pub legs: Vec<LegSpec>,
+    /// A recorded navigation track (CSV `t_s,x_m,y_m`) used instead of the legs; a relative
+    /// path is relative to the scenario file.
+    #[serde(default)]
+    pub track_file: Option<PathBuf>,
+    /// Standard deviation of the recorded fixes, m (default 0: interpolate).
+    #[serde(default)]
+    pub track_sigma_m: f64,
+}
+
+/// One section of the towed system.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SectionSpec {
+    /// Name (default "section N").
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Length, m (> 0).
+    pub length_m: f64,
+    /// Diameter, m (> 0).
+    pub diameter_m: f64,
+    /// Mass per unit length in air, kg/m (> 0).
+    pub mass_per_length_kg_m: f64,
+    /// Normal drag coefficient (>= 0).
+    pub cdn: f64,
+    /// Tangential drag coefficient (>= 0).
+    pub cdt: f64,
+    /// Normal added-mass coefficient (>= 0, default 1).
+    #[serde(default = "default_ca")]
+    pub ca: f64,
+    /// Number of equal rigid links (>= 1, default 10).
+    #[serde(default = "default_links")]
+    pub links: usize,
+    /// True for the sensor array (exactly one section; default false).
+    #[serde(default)]
+    pub array: bool,
+}
+
+fn default_ca() -> f64 {
+    1.0
+}
+
+fn default_links() -> usize {
+    10
+}
+
+/// The towed cable and array.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct CableSpec {
+    /// Drag law (default Morison).
+    #[serde(default = "default_drag")]
+    pub drag: DragLaw,
+    /// Gauss-Legendre points per link (default 5, the paper's).
+    #[serde(default = "default_quadrature")]
+    pub quadrature_points: usize,
+    /// Sections from the tow point aft.
+    pub sections: Vec<SectionSpec>,
+}
+
+fn default_drag() -> DragLaw {
+    DragLaw::Morison
+}
+
+fn default_quadrature() -> usize {
+    5
+}
+
+/// Integration method name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MethodName {
+    /// Dormand-Prince 5(4) with error control.
+    Adaptive,
+    /// Fixed-step classical RK4.
+    Rk4,
+}
+
+/// Integrator settings.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct IntegratorSpec {
+    /// Method (default adaptive).
+    #[serde(default = "default_method")]
+    pub method: MethodName,
+    /// Relative tolerance (adaptive; default 1e-6).
+    #[serde(default = "default_tol")]
+    pub rel_tol: f64,
+    /// Absolute tolerance, rad and rad/s (adaptive; default 1e-6).
+    #[serde(default = "default_tol")]
+    pub abs_tol: f64,
+    /// Largest step, s (adaptive; default 10).
+    #[serde(default = "default_max_step")]
+    pub max_step_s: f64,
+    /// Fixed step, s (rk4; default 0.1).
+    #[serde(default = "default_dt")]
+    pub dt_s: f64,
+    /// Divergence bound on link angular rates, rad/s (default 10).
+    #[serde(default = "default_max_rate")]
+    pub max_angular_rate_rad_s: f64,
+}
+
+fn default_method() -> MethodName {
+    MethodName::Adaptive
+}
+fn default_tol() -> f64 {
+    1e-6
+}
+fn default_max_step() -> f64 {
+    10.0
+}
+fn default_dt() -> f64 {
+    0.1
+}
+fn default_max_rate() -> f64 {
+    10.0
+}
+
+impl Default for IntegratorSpec {
+    fn default() -> Self {
+        IntegratorSpec {
+            method: default_method(),
+            rel_tol: default_tol(),
+            abs_tol: default_tol(),
+            max_step_s: default_max_step(),
+            dt_s: default_dt(),
+            max_angular_rate_rad_s: default_max_rate(),
+        }
+    }
+}
+
+/// Simulation span and output.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationSpec {
+    /// Duration from t = 0, s (default 1800).
+    #[serde(default = "default_duration")]
+    pub duration_s: f64,
+    /// Output interval of `simulate`, s (default 10).
+    #[serde(default = "default_every")]
+    pub every_s: f64,
+}
+
+fn default_duration() -> f64 {
+    1800.0
+}
+fn default_every() -> f64 {
+    10.0
+}
+
+impl Default for SimulationSpec {
+    fn default() -> Self {
+        SimulationSpec {
+            duration_s: default_duration(),
+            every_s: default_every(),
+        }
+    }
+}
+
+/// A whole scenario as written in the file.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Short name.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Free text.
+    #[serde(default)]
+    pub description: Option<String>,
+    /// Water.
+    #[serde(default)]
+    pub water: WaterSpec,
+    /// Ship.
+    pub ship: ShipSpec,
+    /// Towed cable and array.
+    pub cable: CableSpec,
+    /// Integrator.
+    #[serde(default)]
+    pub integrator: IntegratorSpec,
+    /// Simulation span.
+    #[serde(default)]
+    pub simulation: SimulationSpec,
+    /// Where the file came from (for messages and relative paths); not part of the file.
+    #[serde(skip)]
+    pub source: Source,
+}
+
+/// Where a scenario came from.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Source {
+    /// Name used in error messages.
+    pub name: String,
+    /// Directory relative paths are resolved against.
+    pub dir: Option<PathBuf>,
+}
+
+impl Scenario {
+    /// The embedded default: the seed paper's engagement (`scenarios/paper.toml`).
+    pub fn paper() -> Scenario {
+        Scenario::from_toml_str(PAPER_TOML, PAPER_NAME).expect("embedded scenario is valid")
+    }
+
+    /// Reads and validates a scenario file.
+    pub fn from_path(path: &Path) -> Result<Scenario> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, &e))?;
+        let mut sc = Scenario::parse(&text, &path.display().to_string())?;
+        sc.source.dir = path.parent().map(Path::to_path_buf);
+        sc.validate()?;
+        Ok(sc)
+    }
+
+    /// Parses and validates scenario text; `name` is used in error messages.
+    pub fn from_toml_str(text: &str, name: &str) -> Result<Scenario> {
+        let sc = Scenario::parse(text, name)?;
+        sc.validate()?;
+        Ok(sc)
+    }
+
+    fn parse(text: &str, name: &str) -> Result<Scenario> {
+        let de = toml::Deserializer::parse(text)
+            .map_err(|e| Error::invalid(name, "(syntax)", e.to_string().trim_end().to_string()))?;
+        let mut sc: Scenario = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            let field = if path == "." || path.is_empty() {
+                "(top level)".to_string()
+            } else {
+                path
+            };
+            Error::invalid(name, field, e.into_inner().message().trim_end().to_string())
+        })?;
+        sc.source = Source {
+            name: name.to_string(),
+            dir: None,
+        };
+        Ok(sc)
+    }
+
+    fn err(&self, field: impl Into<String>, message: impl Into<String>) -> Error {
+        Error::invalid(&self.source.name, field, message)
+    }
+
+    /// Validates every field (called by the loaders; call again after editing a scenario in
+    /// code). Errors name the field and what is allowed.
+    pub fn validate(&self) -> Result<()> {
+        let w = &self.water;
+        positive(self, "water.density_kg_m3", w.density_kg_m3, "kg/m^3")?;
+        finite_nonneg(self, "water.current_speed_kn", w.current_speed_kn, "knots")?;
+        finite(
+            self,
+            "water.current_toward_deg",
+            w.current_toward_deg,
+            "degrees",
+        )?;
+
+        let s = &self.ship;
+        finite(self, "ship.x_m", s.x_m, "m")?;
+        finite(self, "ship.y_m", s.y_m, "m")?;
+        finite_nonneg(self, "ship.track_sigma_m", s.track_sigma_m, "m")?;
+        if s.track_file.is_some() {
+            if !s.legs.is_empty() {
+                return Err(self.err(
+                    "ship.legs",
+                    "give either a recorded track (ship.track_file) or legs, not both",
+                ));
+            }
+        } else {
+            match s.speed_kn {
+                None => {
+                    return Err(
+                        self.err("ship.speed_kn", "missing: the ship's speed in knots (> 0)")
+                    );
+                }
+                Some(v) => positive(self, "ship.speed_kn", v, "knots")?,
+            }
+            match s.course_deg {
+                None => {
+                    return Err(self.err(
+                        "ship.course_deg",
+                        "missing: the initial course in nautical degrees",
+                    ));
+                }
+                Some(c) => finite(self, "ship.course_deg", c, "degrees")?,
+            }
+            self.schedule()?;
+        }
+
+        let c = &self.cable;
+        if !(1..=quadrature::MAX_POINTS).contains(&c.quadrature_points) {
+            return Err(self.err(
+                "cable.quadrature_points",
+                format!(
+                    "must be an integer in 1..={} (got {})",
+                    quadrature::MAX_POINTS,
+                    c.quadrature_points
+                ),
+            ));
+        }
+        if c.sections.is_empty() {
+            return Err(self.err("cable.sections", "at least one section is required"));
+        }
+        for (i, sec) in c.sections.iter().enumerate() {
+            let f = |k: &str| format!("cable.sections[{i}].{k}");
+            positive(self, &f("length_m"), sec.length_m, "m")?;
+            positive(self, &f("diameter_m"), sec.diameter_m, "m")?;
+            positive(
+                self,
+                &f("mass_per_length_kg_m"),
+                sec.mass_per_length_kg_m,
+                "kg/m",
+            )?;
+            finite_nonneg(self, &f("cdn"), sec.cdn, "(dimensionless)")?;
+            finite_nonneg(self, &f("cdt"), sec.cdt, "(dimensionless)")?;
+            finite_nonneg(self, &f("ca"), sec.ca, "(dimensionless)")?;
+            if sec.links == 0 || sec.links > 100_000 {
+                return Err(self.err(
+                    f("links"),
+                    format!("must be an integer in 1..=100000 (got {})", sec.links),
+                ));
+            }
+        }
+        let arrays = c.sections.iter().filter(|s| s.array).count();
+        if arrays != 1 {
+            return Err(self.err(
+                "cable.sections",
+                format!("exactly one section must have array = true (found {arrays})"),
+            ));
+        }
+
+        let g = &self.integrator;
+        positive(self, "integrator.rel_tol", g.rel_tol, "")?;
+        positive(self, "integrator.abs_tol", g.abs_tol, "")?;
+        positive(self, "integrator.max_step_s", g.max_step_s, "s")?;
+        positive(self, "integrator.dt_s", g.dt_s, "s")?;
+        positive(
+            self,
+            "integrator.max_angular_rate_rad_s",
+            g.max_angular_rate_rad_s,
+            "rad/s",
+        )?;
+
+        let m = &self.simulation;
+        positive(self, "simulation.duration_s", m.duration_s, "s")?;
+        positive(self, "simulation.every_s", m.every_s, "s")?;
+        Ok(())
+    }
+
+    /// The legs as a closed-form schedule (when no recorded track is given).
+    pub fn schedule(&self) -> Result<Schedule> {
+        let s = &self.ship;
+        let legs: Vec<Leg> = s
+            .legs
+            .iter()
+            .map(|l| match *l {
+                LegSpec::Hold { duration_s } => Leg::Hold { duration_s },
+                LegSpec::Turn {
+                    to_course_deg,
+                    rate_deg_per_min,
+                    direction,
+                } => Leg::Turn {
+                    to_course_deg,
+                    rate_deg_per_min,
+                    direction,
+                },
+            })
+            .collect();
+        Schedule::new(
+            Vector2::new(s.x_m, s.y_m),
+            units::knots_to_mps(s.speed_kn.unwrap_or(f64::NAN)),
+            s.course_deg.unwrap_or(f64::NAN),
+            &legs,
+        )
+        .map_err(|FieldError { field, message }| self.err(format!("ship.{field}"), message))
+    }
+
+    /// The ship trajectory: the recorded track when `ship.track_file` is set, else the legs.
+    pub fn trajectory(&self) -> Result<Box<dyn Trajectory>> {
+        match &self.ship.track_file {
+            Some(file) => {
+                let path = match &self.source.dir {
+                    Some(dir) if file.is_relative() => dir.join(file),
+                    _ => file.clone(),
+                };
+                Ok(Box::new(NavTrack::from_csv_path(
+                    &path,
+                    self.ship.track_sigma_m,
+                )?))
+            }
+            None => Ok(Box::new(self.schedule()?)),
+        }
+    }
+
+    /// The uniform current as a velocity, m/s.
+    pub fn current(&self) -> Vector2<f64> {
+        units::velocity_from_nautical(
+            units::knots_to_mps(self.water.current_speed_kn),
+            self.water.current_toward_deg,
+        )
+    }
+
+    /// The chain model of the `[cable]` table.
+    pub fn chain_model(&self) -> ChainModel {
+        chain_model_from(&self.cable, self.water.density_kg_m3, self.current())
+    }
+
+    /// The integrator settings of the `[integrator]` table.
+    pub fn integrator_settings(&self) -> IntegratorSettings {
+        let g = &self.integrator;
+        IntegratorSettings {
+            method: match g.method {
+                MethodName::Adaptive => Method::Adaptive {
+                    rel_tol: g.rel_tol,
+                    abs_tol: g.abs_tol,
+                    max_step: g.max_step_s,
+                },
+                MethodName::Rk4 => Method::Rk4 { dt: g.dt_s },
+            },
+            max_angular_rate: g.max_angular_rate_rad_s,
+        }
+    }
+
+    /// Output times of `simulate`: 0, every, 2 every, ..., duration (the last always
+    /// included).
+    pub fn output_times(&self) -> Vec<f64> {
+        let m = &self.simulation;
+        regular_times(m.duration_s, m.every_s)
+    }
+
+    /// The scenario as TOML text (its resolved form, defaults filled in).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("scenario serialises")
+    }
+}
+
+/// Times `0, every, 2 every, ...` up to and including `duration`.
+pub fn regular_times(duration: f64, every: f64) -> Vec<f64> {
+    let n = (duration / every + 1e-9).floor() as usize;
+    let mut t: Vec<f64> = (0..=n).map(|i| i as f64 * every).collect();
+    if t.last()
+        .is_some_and(|&l| duration - l > 1e-9 * duration.max(1.0))
+    {
+        t.push(duration);
+    }
+    t
+}
+
+/// Builds a chain model from a `[cable]` table.
+pub fn chain_model_from(c: &CableSpec, rho: f64, current: Vector2<f64>) -> ChainModel {
+    let sections = c
+        .sections
+        .iter()
+        .enumerate()
+        .map(|(i, s)| SectionProps {
+            name: s
+                .name
+                .clone()
+                .unwrap_or_else(|| format!("section {}", i + 1)),
+            length: s.length_m,
+            diameter: s.diameter_m,
+            mass_per_length: s.mass_per_length_kg_m,
+            cdn: s.cdn,
+            cdt: s.cdt,
+            ca: s.ca,
+            links: s.links,
+            is_array: s.array,
+        })
+        .collect();
+    ChainModel::new(sections, c.drag, c.quadrature_points, rho, current)
+}
+
+fn finite(sc: &Scenario, field: &str, v: f64, unit: &str) -> Result<()> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(sc.err(field, format!("must be a finite number {unit} (got {v})")))
+    }
+}
+
+fn finite_nonneg(sc: &Scenario, field: &str, v: f64, unit: &str) -> Result<()> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(sc.err(
+            field,
+            format!("must be a finite number >= 0 {unit} (got {v})"),
+        ))
+    }
+}
+
+fn positive(sc: &Scenario, field: &str, v: f64, unit: &str) -> Result<()> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(sc.err(
+            field,
+            format!("must be a finite number > 0 {unit} (got {v})"),
+        ))
+    }
+}
