@@ -24,6 +24,7 @@ pub mod cable;
 pub mod csvio;
 pub mod error;
 pub mod quadrature;
+pub mod report;
 pub mod scenario;
 pub mod ship;
 pub mod units;

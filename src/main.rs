@@ -1,1 +1,266 @@
-fn main() {}
+//! `towed-tma`: the command-line tool. Parses, calls the library, prints.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+use towed_tma::cable::{self, DragLaw, TowModel};
+use towed_tma::scenario::{self, Scenario};
+use towed_tma::{Error, csvio, report, units};
+
+/// Towed cable-array dynamics and bearing-only target motion analysis.
+///
+/// Units: SI inside; at this interface positions are metres (x east, y north), times
+/// seconds, speeds knots, courses, headings and bearings nautical degrees (clockwise from
+/// north). With no --scenario the embedded seed-paper scenario is used.
+#[derive(Parser, Debug)]
+#[command(name = "towed-tma", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Simulate the towed cable and array behind the ship and write a CSV.
+    ///
+    /// Columns (a contract): t_s, ship_x_m, ship_y_m, ship_course_deg, array_cg_x_m,
+    /// array_cg_y_m, array_heading_deg, array_head_x_m, array_head_y_m, array_tail_x_m,
+    /// array_tail_y_m. Positions in metres, x east and y north; course and heading in
+    /// nautical degrees in [0, 360); the array heading is the direction from tail to head.
+    /// With --nodes, node_K_x_m,node_K_y_m for every node (K = 0 is the tow point).
+    Simulate(SimulateArgs),
+    /// Print the steady-state table: tension, pitch and depth along the cable at constant
+    /// tow speed, the array's depth and horizontal layback (metres, newtons, degrees).
+    Steady(SteadyArgs),
+}
+
+#[derive(Args, Debug)]
+struct ScenarioArg {
+    /// Scenario file (TOML). Default: the embedded seed-paper scenario.
+    #[arg(long, value_name = "FILE")]
+    scenario: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum DragArg {
+    /// Morison cross-flow drag.
+    Morison,
+    /// The seed paper's drag law.
+    Paper,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum ModelArg {
+    /// Cable-array dynamics.
+    Cable,
+    /// Wake-following: the chain laid on the ship's past track.
+    Wake,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum MethodArg {
+    /// RK4 with embedded 3rd-order error control (default).
+    Adaptive,
+    /// Dormand-Prince 5(4) with error control.
+    Dopri5,
+    /// Fixed-step RK4 (the paper's); see --dt.
+    Rk4,
+}
+
+#[derive(Args, Debug)]
+struct SimulateArgs {
+    #[command(flatten)]
+    scenario: ScenarioArg,
+    /// Output CSV file, or - for standard output.
+    #[arg(long, value_name = "FILE|-", default_value = "-")]
+    out: String,
+    /// Output interval, seconds (default: the scenario's simulation.every_s).
+    #[arg(long, value_name = "SECONDS", value_parser = positive_f64)]
+    every: Option<f64>,
+    /// Duration from t = 0, seconds (default: the scenario's simulation.duration_s).
+    #[arg(long, value_name = "SECONDS", value_parser = positive_f64)]
+    duration: Option<f64>,
+    /// Position model of the towed system.
+    #[arg(long, value_enum, default_value = "cable")]
+    model: ModelArg,
+    /// Links in every cable (non-array) section, replacing the scenario's.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    cable_links: Option<u32>,
+    /// Links in the array section, replacing the scenario's.
+    #[arg(long, value_name = "M", value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    array_links: Option<u32>,
+    /// Drag law, replacing the scenario's.
+    #[arg(long, value_enum)]
+    drag: Option<DragArg>,
+    /// Normal added-mass coefficient of every section (dimensionless, >= 0; 0 is the paper's).
+    #[arg(long, value_name = "CA", value_parser = nonneg_f64)]
+    added_mass: Option<f64>,
+    /// Integration method, replacing the scenario's.
+    #[arg(long, value_enum)]
+    method: Option<MethodArg>,
+    /// Fixed RK4 step, seconds (with --method rk4).
+    #[arg(long, value_name = "SECONDS", value_parser = positive_f64)]
+    dt: Option<f64>,
+    /// Add every node's position (node_K_x_m, node_K_y_m).
+    #[arg(long)]
+    nodes: bool,
+}
+
+#[derive(Args, Debug)]
+struct SteadyArgs {
+    #[command(flatten)]
+    scenario: ScenarioArg,
+}
+
+fn positive_f64(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("'{s}' is not a finite number > 0")),
+    }
+}
+
+fn nonneg_f64(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("'{s}' is not a finite number >= 0")),
+    }
+}
+
+fn load_scenario(arg: &ScenarioArg) -> towed_tma::Result<Scenario> {
+    match &arg.scenario {
+        Some(p) => Scenario::from_path(p),
+        None => Ok(Scenario::paper()),
+    }
+}
+
+/// Writes `text` to `out` (a path, written whole or not at all, or "-" for stdout).
+fn write_output(out: &str, text: &str) -> anyhow::Result<()> {
+    if out == "-" {
+        let mut so = std::io::stdout().lock();
+        so.write_all(text.as_bytes())
+            .and_then(|_| so.flush())
+            .context("writing to standard output")?;
+    } else {
+        csvio::write_atomic(Path::new(out), text.as_bytes())?;
+    }
+    Ok(())
+}
+
+fn simulate(a: &SimulateArgs) -> anyhow::Result<()> {
+    let mut sc = load_scenario(&a.scenario)?;
+    for s in &mut sc.cable.sections {
+        if s.array {
+            if let Some(m) = a.array_links {
+                s.links = m as usize;
+            }
+        } else if let Some(n) = a.cable_links {
+            s.links = n as usize;
+        }
+        if let Some(ca) = a.added_mass {
+            s.ca = ca;
+        }
+    }
+    if let Some(d) = a.drag {
+        sc.cable.drag = match d {
+            DragArg::Morison => DragLaw::Morison,
+            DragArg::Paper => DragLaw::Paper,
+        };
+    }
+    if let Some(m) = a.method {
+        sc.integrator.method = match m {
+            MethodArg::Adaptive => scenario::MethodName::Adaptive,
+            MethodArg::Dopri5 => scenario::MethodName::Dopri5,
+            MethodArg::Rk4 => scenario::MethodName::Rk4,
+        };
+    }
+    if let Some(dt) = a.dt {
+        sc.integrator.dt_s = dt;
+    }
+    if let Some(e) = a.every {
+        sc.simulation.every_s = e;
+    }
+    if let Some(d) = a.duration {
+        sc.simulation.duration_s = d;
+    }
+    sc.validate()?;
+    let model = sc.chain_model();
+    let ship = sc.trajectory()?;
+    let times = sc.output_times();
+    let kind = match a.model {
+        ModelArg::Cable => TowModel::Cable,
+        ModelArg::Wake => TowModel::Wake,
+    };
+    let track = cable::array_track(
+        &model,
+        ship.as_ref(),
+        &times,
+        kind,
+        &sc.integrator_settings(),
+    )?;
+    let csv = report::simulate_csv(&track, a.nodes);
+    write_output(&a.out, &csv)?;
+    let links: Vec<String> = model
+        .sections()
+        .iter()
+        .map(|s| s.links.to_string())
+        .collect();
+    let mut note = format!(
+        "simulate: {} model, {} links, {} drag, Ca {}, {} quadrature points",
+        kind.name(),
+        links.join(" + "),
+        model.drag_law().name(),
+        sc.cable
+            .sections
+            .iter()
+            .map(|s| s.ca.to_string())
+            .collect::<Vec<_>>()
+            .join("/"),
+        model.quadrature_points(),
+    );
+    if let Some(st) = track.stats {
+        note.push_str(&format!(
+            ", {} integrator: {} steps ({} rejected), {} evaluations",
+            sc.integrator.method.name(),
+            st.steps,
+            st.rejected,
+            st.rhs_evals
+        ));
+    }
+    if a.out != "-" {
+        note.push_str(&format!("; wrote {} rows to {}", times.len(), a.out));
+    }
+    eprintln!("{note}");
+    Ok(())
+}
+
+fn steady(a: &SteadyArgs) -> anyhow::Result<()> {
+    let sc = load_scenario(&a.scenario)?;
+    let model = sc.chain_model();
+    let ship = sc.trajectory()?;
+    let v = ship.state(0.0).vel - sc.current();
+    let st = cable::steady::steady_state(&model, v.norm(), units::STANDARD_GRAVITY)?;
+    print!("{}", report::steady_table(&model, &st));
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Simulate(a) => simulate(a),
+        Command::Steady(a) => steady(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("towed-tma: error: {e:#}");
+            let input = e
+                .chain()
+                .any(|c| c.downcast_ref::<Error>().is_some_and(Error::is_input));
+            ExitCode::from(if input { 2 } else { 1 })
+        }
+    }
+}

@@ -43,7 +43,8 @@
 //! array = false                 # exactly one section is the array; default false
 //!
 //! [integrator]
-//! method = "adaptive"           # "adaptive" (Dormand-Prince 5(4), default) | "rk4"
+//! method = "adaptive"           # "adaptive" (RK4 with embedded 3rd-order error control,
+//!                               # default) | "dopri5" (Dormand-Prince 5(4)) | "rk4" (fixed)
 //! rel_tol = 1e-6                # adaptive: relative tolerance; default 1e-6
 //! abs_tol = 1e-6                # adaptive: absolute tolerance, rad and rad/s; default 1e-6
 //! max_step_s = 10.0             # adaptive: largest step, s; default 10
@@ -216,10 +217,23 @@ fn default_quadrature() -> usize {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum MethodName {
-    /// Dormand-Prince 5(4) with error control.
+    /// RK4 with an embedded third-order error estimate and step-size control (default).
     Adaptive,
-    /// Fixed-step classical RK4.
+    /// Dormand-Prince 5(4) with error control.
+    Dopri5,
+    /// Fixed-step classical RK4 (the seed paper's).
     Rk4,
+}
+
+impl MethodName {
+    /// Name as written in scenario files.
+    pub fn name(self) -> &'static str {
+        match self {
+            MethodName::Adaptive => "adaptive",
+            MethodName::Dopri5 => "dopri5",
+            MethodName::Rk4 => "rk4",
+        }
+    }
 }
 
 /// Integrator settings.
@@ -554,6 +568,11 @@ impl Scenario {
         IntegratorSettings {
             method: match g.method {
                 MethodName::Adaptive => Method::Adaptive {
+                    rel_tol: g.rel_tol,
+                    abs_tol: g.abs_tol,
+                    max_step: g.max_step_s,
+                },
+                MethodName::Dopri5 => Method::Dopri5 {
                     rel_tol: g.rel_tol,
                     abs_tol: g.abs_tol,
                     max_step: g.max_step_s,

@@ -416,7 +416,7 @@ impl NavTrack {
             ));
         }
         for (i, w) in fixes.windows(2).enumerate() {
-            if !(w[1].0 > w[0].0) {
+            if w[1].0.partial_cmp(&w[0].0) != Some(std::cmp::Ordering::Greater) {
                 return Err(FieldError::new(
                     format!("rows[{}].t_s", i + 1),
                     format!(

@@ -563,7 +563,7 @@ impl ChainModel {
     }
 }
 
-/// `(sin x, cos x)` for the hot loop: reduction by multiples of pi/2 with a three-part
+/// `(sin x, cos x)` for the hot loop: reduction by multiples of pi/2 with a two-part
 /// Cody-Waite split of pi/2, then Taylor polynomials on [-pi/4, pi/4] (through x^15 for sin,
 /// x^16 for cos; the first omitted terms are below 5e-17 there). Agrees with the standard
 /// library to a few ulp for |x| < 1e5 (link angles are a few radians); falls back to it
@@ -571,18 +571,18 @@ impl ChainModel {
 /// right-hand side.
 #[inline]
 pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
-    if !(x.abs() < 1e5) {
+    if x.is_nan() || x.abs() >= 1e5 {
         return x.sin_cos();
     }
-    // pi/2 = P1 + P2 + P3 with P1, P2 exactly representable with trailing zeros.
+    // pi/2 = P1 + P2 + O(4e-27): P1 has 33 significant bits, so q P1 is exact for
+    // |q| < 2^20, and the split's residual times q stays below 1e-21 for |x| < 1e5.
     const P1: f64 = 1.570_796_326_734_125_614_166_259_765_625;
-    const P2: f64 = 6.077_100_506_305_930_205_e-11;
-    const P3: f64 = 2.022_266_248_795_950_732_4e-21;
+    const P2: f64 = 6.077_100_506_506_192e-11;
     let q = (x * std::f64::consts::FRAC_2_PI).round();
-    let r = ((x - q * P1) - q * P2) - q * P3;
+    let r = (x - q * P1) - q * P2;
     let r2 = r * r;
     // sin r = r (1 - r^2/3! + r^4/5! - ...), cos r = 1 - r^2/2! + r^4/4! - ...
-    let sp = r2 * -1.0 / 1_307_674_368_000.0 + 1.0 / 6_227_020_800.0;
+    let sp = -r2 / 1_307_674_368_000.0 + 1.0 / 6_227_020_800.0;
     let sp = r2 * sp + -1.0 / 39_916_800.0;
     let sp = r2 * sp + 1.0 / 362_880.0;
     let sp = r2 * sp + -1.0 / 5040.0;

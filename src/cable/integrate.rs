@@ -1,5 +1,6 @@
-//! Time integrators: an adaptive embedded Runge-Kutta pair (Dormand-Prince 5(4), the default)
-//! and classical fixed-step RK4 (the seed paper's).
+//! Time integrators: adaptive embedded Runge-Kutta pairs with error control (RK4 with an
+//! embedded third-order estimate, the default; Dormand-Prince 5(4)) and classical fixed-step
+//! RK4 (the seed paper's).
 //!
 //! Both integrate piecewise between breakpoints (the instants where the tow point
 //! acceleration jumps) and output times: a step never crosses one, it is shortened to land on
@@ -10,6 +11,9 @@
 //! Dormand & Prince (1980), "A family of embedded Runge-Kutta formulae", J. Comp. Appl. Math.
 //! 6; step-size control with the PI controller of Gustafsson (1991) as in Hairer, Norsett &
 //! Wanner, *Solving ODEs I*, sec. II.4 (beta = 0.04, safety 0.9, factor in [0.2, 10]).
+
+// Runge-Kutta stage updates read clearest as indexed loops over the state.
+#![allow(clippy::needless_range_loop)]
 
 use crate::error::{Error, Result};
 

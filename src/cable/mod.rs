@@ -13,3 +13,79 @@ pub use sim::{
     CableRun, ChainSystem, IntegratorSettings, Sample, simulate, straight_initial_state,
 };
 pub use wake::{wake_nodes, wake_pose};
+
+use crate::error::Result;
+use crate::ship::{ShipState, Trajectory};
+use nalgebra::Vector2;
+
+/// How the towed system's position is obtained.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TowModel {
+    /// The cable-array dynamics.
+    Cable,
+    /// The wake-following model: the chain laid on the ship's past track.
+    Wake,
+}
+
+impl TowModel {
+    /// Name as used on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            TowModel::Cable => "cable",
+            TowModel::Wake => "wake",
+        }
+    }
+}
+
+/// The towed system at a list of times.
+#[derive(Debug, Clone)]
+pub struct ArrayTrack {
+    /// Times, s.
+    pub times: Vec<f64>,
+    /// Ship states.
+    pub ship: Vec<ShipState>,
+    /// Node positions `p_0` (tow point) .. `p_N` (tail) at each time.
+    pub nodes: Vec<Vec<Vector2<f64>>>,
+    /// Array poses.
+    pub poses: Vec<ArrayPose>,
+    /// Integrator counters (cable model only).
+    pub stats: Option<Stats>,
+}
+
+/// Positions of the towed system behind `ship` at `times` (strictly increasing) by the
+/// chosen model. The cable model starts straight-trailing at `times[0]`.
+pub fn array_track(
+    model: &ChainModel,
+    ship: &dyn Trajectory,
+    times: &[f64],
+    kind: TowModel,
+    settings: &IntegratorSettings,
+) -> Result<ArrayTrack> {
+    let (ship_states, nodes, stats) = match kind {
+        TowModel::Cable => {
+            let run = simulate(model, ship, times, settings)?;
+            let nodes = (0..run.samples.len())
+                .map(|i| run.nodes(model, i))
+                .collect();
+            let ships = run.samples.iter().map(|s| s.ship).collect();
+            (ships, nodes, Some(run.stats))
+        }
+        TowModel::Wake => (
+            times.iter().map(|&t| ship.state(t)).collect(),
+            times
+                .iter()
+                .map(|&t| wake_nodes(model, ship, t))
+                .collect::<Vec<_>>(),
+            None,
+        ),
+    };
+    let poses = nodes.iter().map(|n| model.array_pose(n)).collect();
+    Ok(ArrayTrack {
+        times: times.to_vec(),
+        ship: ship_states,
+        nodes,
+        poses,
+        stats,
+    })
+}

@@ -149,7 +149,10 @@ pub fn simulate(
             stats: Stats::default(),
         });
     };
-    if times.windows(2).any(|w| !(w[1] > w[0])) {
+    if times
+        .windows(2)
+        .any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
+    {
         return Err(Error::invalid(
             "simulation",
             "times",

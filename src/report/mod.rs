@@ -1,0 +1,144 @@
+//! Human- and machine-facing output: CSV writers and text tables. Formatting lives here;
+//! the numbers come from the library's modules.
+
+use std::fmt::Write as _;
+
+use crate::cable::steady::SteadyState;
+use crate::cable::{ArrayTrack, ChainModel};
+use crate::csvio::fmt_f64;
+use crate::units;
+
+/// The contract columns of `simulate`'s CSV, in order.
+pub const SIMULATE_COLUMNS: [&str; 11] = [
+    "t_s",
+    "ship_x_m",
+    "ship_y_m",
+    "ship_course_deg",
+    "array_cg_x_m",
+    "array_cg_y_m",
+    "array_heading_deg",
+    "array_head_x_m",
+    "array_head_y_m",
+    "array_tail_x_m",
+    "array_tail_y_m",
+];
+
+/// Renders an [`ArrayTrack`] as `simulate`'s CSV: the contract columns (x east, y north,
+/// metres; course and heading nautical degrees in [0, 360), the array heading from tail to
+/// head), then with `nodes` every node's position `node_K_x_m,node_K_y_m` (K = 0 is the tow
+/// point).
+pub fn simulate_csv(track: &ArrayTrack, nodes: bool) -> String {
+    let mut out = String::new();
+    out.push_str(&SIMULATE_COLUMNS.join(","));
+    let nn = track.nodes.first().map_or(0, Vec::len);
+    if nodes {
+        for k in 0..nn {
+            let _ = write!(out, ",node_{k}_x_m,node_{k}_y_m");
+        }
+    }
+    out.push('\n');
+    for (i, &t) in track.times.iter().enumerate() {
+        let s = &track.ship[i];
+        let p = &track.poses[i];
+        let vals = [
+            t,
+            s.pos.x,
+            s.pos.y,
+            s.course_deg(),
+            p.cg.x,
+            p.cg.y,
+            units::math_rad_to_nautical_deg(p.heading),
+            p.head.x,
+            p.head.y,
+            p.tail.x,
+            p.tail.y,
+        ];
+        let row: Vec<String> = vals.iter().map(|v| fmt_f64(round_mm(*v))).collect();
+        out.push_str(&row.join(","));
+        if nodes {
+            for n in &track.nodes[i] {
+                let _ = write!(
+                    out,
+                    ",{},{}",
+                    fmt_f64(round_mm(n.x)),
+                    fmt_f64(round_mm(n.y))
+                );
+            }
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// Rounds to 1e-6 (micrometres, micro-degrees): far below any physical accuracy, and it keeps
+/// the CSV short and stable across platforms' last-bit differences.
+fn round_mm(v: f64) -> f64 {
+    let r = (v * 1e6).round() / 1e6;
+    if r == 0.0 { 0.0 } else { r }
+}
+
+/// The steady-state table printed by `towed-tma steady`.
+pub fn steady_table(model: &ChainModel, st: &SteadyState) -> String {
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "Steady state at {:.3} kn ({:.4} m/s), water density {} kg/m^3, Morison drag",
+        units::mps_to_knots(st.speed_mps),
+        st.speed_mps,
+        model.rho()
+    );
+    let _ = writeln!(
+        o,
+        "\nSections (critical angle: w cos phi_c = 1/2 rho Cdn D U^2 sin^2 phi_c):"
+    );
+    for (s, c) in model.sections().iter().zip(&st.critical_deg) {
+        let _ = writeln!(
+            o,
+            "  {:<12} {:8.1} m  critical angle {:7.3} deg below horizontal",
+            s.name, s.length, c
+        );
+    }
+    let _ = writeln!(
+        o,
+        "\n{:>10} {:>12} {:>10} {:>10} {:>11}  section",
+        "s_m", "tension_N", "pitch_deg", "depth_m", "layback_m"
+    );
+    let n = st.points.len();
+    let step = (n / 20).max(1);
+    let mut last_sec = usize::MAX;
+    for (i, p) in st.points.iter().enumerate() {
+        let boundary = p.section != last_sec;
+        if i % step == 0 || i == n - 1 || boundary {
+            let _ = writeln!(
+                o,
+                "{:10.1} {:12.1} {:10.3} {:10.2} {:11.2}  {}",
+                p.s_from_tow_m,
+                p.tension_n,
+                p.pitch_deg,
+                p.depth_m,
+                p.layback_m,
+                model.sections()[p.section].name
+            );
+        }
+        last_sec = p.section;
+    }
+    let _ = writeln!(o, "\nTow-point tension: {:.1} N", st.tow_tension_n);
+    let names = ["head", "CG", "tail"];
+    for ((name, depth), layback) in names.iter().zip(st.array_depth_m).zip(st.array_layback_m) {
+        let _ = writeln!(
+            o,
+            "Array {name:<4}: depth {depth:8.2} m, horizontal layback {layback:8.2} m",
+        );
+    }
+    let _ = writeln!(
+        o,
+        "\nThe paper's closed-form angle (F_d = broadside drag): {:.3} deg below horizontal as \
+         published (weight + buoyancy), {:.3} deg with buoyancy opposing gravity; the paper \
+         quotes 5.64 deg.\nOurs (integrated): {:.3} deg at the tow point, {:.3} deg at the array.",
+        st.paper.published_deg,
+        st.paper.corrected_deg,
+        st.points[0].pitch_deg,
+        st.points[st.points.len() - 1].pitch_deg
+    );
+    o
+}
