@@ -26,6 +26,7 @@ pub mod error;
 pub mod quadrature;
 pub mod report;
 pub mod scenario;
+pub mod sensor;
 pub mod ship;
 pub mod units;
 

@@ -36,6 +36,18 @@ enum Command {
     /// Print the steady-state table: tension, pitch and depth along the cable at constant
     /// tow speed, the array's depth and horizontal layback (metres, newtons, degrees).
     Steady(SteadyArgs),
+    /// Compare two simulate-style CSVs (columns t_s, array_cg_x_m, array_cg_y_m, optionally
+    /// array_heading_deg) at their common times: the largest and RMS distance between the
+    /// array CGs (metres) and the largest heading difference (degrees).
+    Compare(CompareArgs),
+}
+
+#[derive(Args, Debug)]
+struct CompareArgs {
+    /// First CSV (the reference).
+    a: PathBuf,
+    /// Second CSV.
+    b: PathBuf,
 }
 
 #[derive(Args, Debug)]
@@ -247,11 +259,35 @@ fn steady(a: &SteadyArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn compare(a: &CompareArgs) -> anyhow::Result<()> {
+    let ca = report::ArrayPath::from_csv_path(&a.a)?;
+    let cb = report::ArrayPath::from_csv_path(&a.b)?;
+    let c = ca.compare(&cb).with_context(|| {
+        format!(
+            "{} and {} have no time in common",
+            a.a.display(),
+            a.b.display()
+        )
+    })?;
+    println!(
+        "{} common times: array CG max distance {:.3} m at t = {} s, RMS {:.3} m{}",
+        c.common,
+        c.max_m,
+        c.max_at_s,
+        c.rms_m,
+        c.max_heading_deg
+            .map(|h| format!(", max heading difference {h:.3} deg"))
+            .unwrap_or_default()
+    );
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Simulate(a) => simulate(a),
         Command::Steady(a) => steady(a),
+        Command::Compare(a) => compare(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -317,6 +317,242 @@ impl Default for SimulationSpec {
     }
 }
 
+/// The truth target: nearly constant velocity from a start state.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct TargetSpec {
+    /// Position east at t = 0, m.
+    pub x_m: f64,
+    /// Position north at t = 0, m.
+    pub y_m: f64,
+    /// Speed, knots (>= 0).
+    pub speed_kn: f64,
+    /// Course, nautical degrees.
+    pub course_deg: f64,
+    /// Continuous white-acceleration intensity of the truth's process noise, m^2/s^3
+    /// (default 0: a straight constant-velocity target).
+    #[serde(default)]
+    pub process_noise_m2_s3: f64,
+}
+
+/// Where the sensor is mounted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SensorMount {
+    /// A towed array: bearings are measured at the array CG of the truth cable model.
+    Towed,
+    /// A hull-mounted sensor: bearings are measured at the ship (the literature's benchmark).
+    Hull,
+}
+
+/// The bearing sensor.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorSpec {
+    /// Towed array or hull-mounted (default towed).
+    #[serde(default = "default_mount")]
+    pub mount: SensorMount,
+    /// Standard deviation of the bearing noise, degrees (> 0).
+    pub bearing_sigma_deg: f64,
+    /// Sampling interval, s (> 0).
+    pub interval_s: f64,
+    /// Number of samples (>= 2), the first at `start_s`.
+    pub samples: usize,
+    /// Time of the first sample, s (default 0).
+    #[serde(default)]
+    pub start_s: f64,
+}
+
+fn default_mount() -> SensorMount {
+    SensorMount::Towed
+}
+
+/// How the prior means are chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PriorMeans {
+    /// Drawn per run around the truth, as in the literature: range ~ N(r_true, sigma_r^2),
+    /// speed ~ N(s_true, sigma_s^2), redrawn below the minima.
+    Drawn,
+    /// Fixed at `prior_range_m` and `prior_speed_kn`.
+    Fixed,
+}
+
+/// UKF sigma points used in the update.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SigmaPointsSpec {
+    /// Redrawn from the predicted mean and covariance (Stone Soup, FilterPy 2).
+    Redraw,
+    /// The predicted sigma points themselves (FilterPy 1.4).
+    Propagate,
+}
+
+/// The tracker's own cable model: every key optional, the default being the truth's
+/// `[cable]` table.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrackerCableSpec {
+    /// Links of every cable (non-array) section.
+    #[serde(default)]
+    pub cable_links: Option<usize>,
+    /// Links of the array section.
+    #[serde(default)]
+    pub array_links: Option<usize>,
+    /// Drag law.
+    #[serde(default)]
+    pub drag: Option<DragLaw>,
+    /// Normal added-mass coefficient of every section.
+    #[serde(default)]
+    pub ca: Option<f64>,
+    /// Factor on every section's normal drag coefficient (default 1).
+    #[serde(default)]
+    pub cdn_scale: Option<f64>,
+    /// Factor on every section's tangential drag coefficient (default 1).
+    #[serde(default)]
+    pub cdt_scale: Option<f64>,
+    /// The current the tracker believes in, knots (default: the truth's).
+    #[serde(default)]
+    pub current_speed_kn: Option<f64>,
+    /// Direction of that current, nautical degrees towards (default: the truth's).
+    #[serde(default)]
+    pub current_toward_deg: Option<f64>,
+}
+
+/// UKF parameters (scaled unscented transform, Julier 2002).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct UkfSpec {
+    /// Spread alpha (> 0; default 1).
+    #[serde(default = "one")]
+    pub alpha: f64,
+    /// Prior-knowledge beta (default 2, optimal for Gaussians).
+    #[serde(default = "two")]
+    pub beta: f64,
+    /// Secondary scaling kappa (default -1, i.e. 3 - n for n = 4).
+    #[serde(default = "minus_one")]
+    pub kappa: f64,
+    /// Sigma points of the update (default redraw).
+    #[serde(default = "default_sigma_points")]
+    pub sigma_points: SigmaPointsSpec,
+}
+
+fn one() -> f64 {
+    1.0
+}
+fn two() -> f64 {
+    2.0
+}
+fn minus_one() -> f64 {
+    -1.0
+}
+fn default_sigma_points() -> SigmaPointsSpec {
+    SigmaPointsSpec::Redraw
+}
+
+impl Default for UkfSpec {
+    fn default() -> Self {
+        UkfSpec {
+            alpha: 1.0,
+            beta: 2.0,
+            kappa: -1.0,
+            sigma_points: SigmaPointsSpec::Redraw,
+        }
+    }
+}
+
+/// The tracker: prior, process noise, track loss, UKF parameters, own cable model.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrackerSpec {
+    /// Prior range mean, m (default 5000; with `prior_means = "drawn"` it is only used by
+    /// `track`, which has no truth).
+    #[serde(default = "default_prior_range")]
+    pub prior_range_m: f64,
+    /// Prior range standard deviation, m (default 2000).
+    #[serde(default = "default_prior_range_sigma")]
+    pub prior_range_sigma_m: f64,
+    /// Prior speed mean, knots (default 4; see `prior_range_m`).
+    #[serde(default = "default_prior_speed")]
+    pub prior_speed_kn: f64,
+    /// Prior speed standard deviation, knots (default 2).
+    #[serde(default = "two")]
+    pub prior_speed_sigma_kn: f64,
+    /// Prior course standard deviation, degrees (default 180/sqrt(12) = 51.96, a uniform
+    /// course over 180 degrees).
+    #[serde(default = "default_course_sigma")]
+    pub prior_course_sigma_deg: f64,
+    /// Drawn per run (default, the literature's) or fixed.
+    #[serde(default = "default_prior_means")]
+    pub prior_means: PriorMeans,
+    /// Drawn ranges at or below this are redrawn, m (default 600).
+    #[serde(default = "default_min_range")]
+    pub prior_min_range_m: f64,
+    /// Drawn speeds at or below this are redrawn, knots (default 0.6).
+    #[serde(default = "default_min_speed")]
+    pub prior_min_speed_kn: f64,
+    /// Continuous white-acceleration intensity of the filter's motion model, m^2/s^3
+    /// (default 9e-6, the benchmark's).
+    #[serde(default = "default_q")]
+    pub process_noise_m2_s3: f64,
+    /// A run whose final position error exceeds this has lost track, m (default 1000).
+    #[serde(default = "default_track_loss")]
+    pub track_loss_m: f64,
+    /// UKF parameters.
+    #[serde(default)]
+    pub ukf: UkfSpec,
+    /// The tracker's own cable model (default: the truth's).
+    #[serde(default)]
+    pub cable: TrackerCableSpec,
+}
+
+fn default_prior_range() -> f64 {
+    5000.0
+}
+fn default_prior_range_sigma() -> f64 {
+    2000.0
+}
+fn default_prior_speed() -> f64 {
+    4.0
+}
+fn default_course_sigma() -> f64 {
+    180.0 / 12f64.sqrt()
+}
+fn default_prior_means() -> PriorMeans {
+    PriorMeans::Drawn
+}
+fn default_min_range() -> f64 {
+    600.0
+}
+fn default_min_speed() -> f64 {
+    0.6
+}
+fn default_q() -> f64 {
+    9e-6
+}
+fn default_track_loss() -> f64 {
+    1000.0
+}
+
+impl Default for TrackerSpec {
+    fn default() -> Self {
+        TrackerSpec {
+            prior_range_m: default_prior_range(),
+            prior_range_sigma_m: default_prior_range_sigma(),
+            prior_speed_kn: default_prior_speed(),
+            prior_speed_sigma_kn: 2.0,
+            prior_course_sigma_deg: default_course_sigma(),
+            prior_means: default_prior_means(),
+            prior_min_range_m: default_min_range(),
+            prior_min_speed_kn: default_min_speed(),
+            process_noise_m2_s3: default_q(),
+            track_loss_m: default_track_loss(),
+            ukf: UkfSpec::default(),
+            cable: TrackerCableSpec::default(),
+        }
+    }
+}
+
 /// A whole scenario as written in the file.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -340,6 +576,15 @@ pub struct Scenario {
     /// Simulation span.
     #[serde(default)]
     pub simulation: SimulationSpec,
+    /// The truth target (needed by tracking commands).
+    #[serde(default)]
+    pub target: Option<TargetSpec>,
+    /// The sensor (needed by tracking commands).
+    #[serde(default)]
+    pub sensor: Option<SensorSpec>,
+    /// The tracker's settings.
+    #[serde(default)]
+    pub tracker: TrackerSpec,
     /// Where the file came from (for messages and relative paths); not part of the file.
     #[serde(skip)]
     pub source: Source,
@@ -501,6 +746,119 @@ impl Scenario {
         let m = &self.simulation;
         positive(self, "simulation.duration_s", m.duration_s, "s")?;
         positive(self, "simulation.every_s", m.every_s, "s")?;
+        self.validate_tracking()
+    }
+
+    fn validate_tracking(&self) -> Result<()> {
+        if let Some(t) = &self.target {
+            finite(self, "target.x_m", t.x_m, "m")?;
+            finite(self, "target.y_m", t.y_m, "m")?;
+            finite_nonneg(self, "target.speed_kn", t.speed_kn, "knots")?;
+            finite(self, "target.course_deg", t.course_deg, "degrees")?;
+            finite_nonneg(
+                self,
+                "target.process_noise_m2_s3",
+                t.process_noise_m2_s3,
+                "m^2/s^3",
+            )?;
+        }
+        if let Some(s) = &self.sensor {
+            positive(
+                self,
+                "sensor.bearing_sigma_deg",
+                s.bearing_sigma_deg,
+                "degrees",
+            )?;
+            if s.bearing_sigma_deg >= 90.0 {
+                return Err(self.err(
+                    "sensor.bearing_sigma_deg",
+                    format!("must be below 90 degrees (got {})", s.bearing_sigma_deg),
+                ));
+            }
+            positive(self, "sensor.interval_s", s.interval_s, "s")?;
+            finite_nonneg(self, "sensor.start_s", s.start_s, "s")?;
+            if !(2..=1_000_000).contains(&s.samples) {
+                return Err(self.err(
+                    "sensor.samples",
+                    format!("must be an integer in 2..=1000000 (got {})", s.samples),
+                ));
+            }
+        }
+        let k = &self.tracker;
+        positive(self, "tracker.prior_range_m", k.prior_range_m, "m")?;
+        positive(
+            self,
+            "tracker.prior_range_sigma_m",
+            k.prior_range_sigma_m,
+            "m",
+        )?;
+        finite_nonneg(self, "tracker.prior_speed_kn", k.prior_speed_kn, "knots")?;
+        positive(
+            self,
+            "tracker.prior_speed_sigma_kn",
+            k.prior_speed_sigma_kn,
+            "knots",
+        )?;
+        positive(
+            self,
+            "tracker.prior_course_sigma_deg",
+            k.prior_course_sigma_deg,
+            "degrees",
+        )?;
+        finite_nonneg(self, "tracker.prior_min_range_m", k.prior_min_range_m, "m")?;
+        finite_nonneg(
+            self,
+            "tracker.prior_min_speed_kn",
+            k.prior_min_speed_kn,
+            "knots",
+        )?;
+        finite_nonneg(
+            self,
+            "tracker.process_noise_m2_s3",
+            k.process_noise_m2_s3,
+            "m^2/s^3",
+        )?;
+        positive(self, "tracker.track_loss_m", k.track_loss_m, "m")?;
+        positive(self, "tracker.ukf.alpha", k.ukf.alpha, "")?;
+        finite(self, "tracker.ukf.beta", k.ukf.beta, "")?;
+        finite(self, "tracker.ukf.kappa", k.ukf.kappa, "")?;
+        // The scaled transform needs n + lambda = alpha^2 (n + kappa) > 0 with n = 4.
+        if k.ukf.alpha * k.ukf.alpha * (4.0 + k.ukf.kappa) <= 0.0 {
+            return Err(self.err(
+                "tracker.ukf.kappa",
+                format!(
+                    "must be > -4 so that alpha^2 (n + kappa) > 0 (got {})",
+                    k.ukf.kappa
+                ),
+            ));
+        }
+        let c = &k.cable;
+        for (name, v) in [
+            ("cable_links", c.cable_links),
+            ("array_links", c.array_links),
+        ] {
+            if let Some(v) = v {
+                if v == 0 || v > 100_000 {
+                    return Err(self.err(
+                        format!("tracker.cable.{name}"),
+                        format!("must be an integer in 1..=100000 (got {v})"),
+                    ));
+                }
+            }
+        }
+        for (name, v) in [
+            ("ca", c.ca),
+            ("cdn_scale", c.cdn_scale),
+            ("cdt_scale", c.cdt_scale),
+            ("current_speed_kn", c.current_speed_kn),
+        ] {
+            if let Some(v) = v {
+                finite_nonneg(self, &format!("tracker.cable.{name}"), v, "")?;
+            }
+        }
+        if let Some(v) = c.current_toward_deg {
+            finite(self, "tracker.cable.current_toward_deg", v, "degrees")?;
+        }
         Ok(())
     }
 
@@ -560,6 +918,57 @@ impl Scenario {
     /// The chain model of the `[cable]` table.
     pub fn chain_model(&self) -> ChainModel {
         chain_model_from(&self.cable, self.water.density_kg_m3, self.current())
+    }
+
+    /// The tracker's own cable model: the `[cable]` table with `[tracker.cable]`'s overrides.
+    pub fn tracker_chain_model(&self) -> ChainModel {
+        let o = &self.tracker.cable;
+        let mut spec = self.cable.clone();
+        if let Some(d) = o.drag {
+            spec.drag = d;
+        }
+        for s in &mut spec.sections {
+            if s.array {
+                if let Some(n) = o.array_links {
+                    s.links = n;
+                }
+            } else if let Some(n) = o.cable_links {
+                s.links = n;
+            }
+            if let Some(ca) = o.ca {
+                s.ca = ca;
+            }
+            s.cdn *= o.cdn_scale.unwrap_or(1.0);
+            s.cdt *= o.cdt_scale.unwrap_or(1.0);
+        }
+        let current = units::velocity_from_nautical(
+            units::knots_to_mps(o.current_speed_kn.unwrap_or(self.water.current_speed_kn)),
+            o.current_toward_deg
+                .unwrap_or(self.water.current_toward_deg),
+        );
+        chain_model_from(&spec, self.water.density_kg_m3, current)
+    }
+
+    /// The `[target]` table, or an error naming it when the scenario has none.
+    pub fn target_spec(&self) -> Result<&TargetSpec> {
+        self.target
+            .as_ref()
+            .ok_or_else(|| self.err("target", "missing: tracking needs a [target] table"))
+    }
+
+    /// The `[sensor]` table, or an error naming it when the scenario has none.
+    pub fn sensor_spec(&self) -> Result<&SensorSpec> {
+        self.sensor
+            .as_ref()
+            .ok_or_else(|| self.err("sensor", "missing: tracking needs a [sensor] table"))
+    }
+
+    /// Sample times of the sensor: `start + k interval`, k = 0 .. samples - 1.
+    pub fn sample_times(&self) -> Result<Vec<f64>> {
+        let s = self.sensor_spec()?;
+        Ok((0..s.samples)
+            .map(|k| s.start_s + k as f64 * s.interval_s)
+            .collect())
     }
 
     /// The integrator settings of the `[integrator]` table.

@@ -142,3 +142,89 @@ pub fn steady_table(model: &ChainModel, st: &SteadyState) -> String {
     );
     o
 }
+
+/// An array CG path read back from a CSV (`simulate`'s output or a reference code's).
+#[derive(Debug, Clone)]
+pub struct ArrayPath {
+    /// Times, s.
+    pub t: Vec<f64>,
+    /// CG positions, m.
+    pub cg: Vec<nalgebra::Vector2<f64>>,
+    /// Headings, nautical degrees, when the file has them.
+    pub heading_deg: Option<Vec<f64>>,
+}
+
+/// The result of [`ArrayPath::compare`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathComparison {
+    /// Number of common times.
+    pub common: usize,
+    /// Largest CG distance, m.
+    pub max_m: f64,
+    /// Where it occurs, s.
+    pub max_at_s: f64,
+    /// RMS CG distance, m.
+    pub rms_m: f64,
+    /// Largest heading difference, degrees (when both files have headings).
+    pub max_heading_deg: Option<f64>,
+}
+
+impl ArrayPath {
+    /// Reads `t_s,array_cg_x_m,array_cg_y_m[,array_heading_deg]`.
+    pub fn from_csv_path(path: &std::path::Path) -> crate::Result<Self> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| crate::Error::io(path, &e))?;
+        let t = crate::csvio::NumericTable::parse(
+            &text,
+            &name,
+            &["t_s", "array_cg_x_m", "array_cg_y_m"],
+            &["array_heading_deg"],
+        )?;
+        t.check_increasing("t_s")?;
+        Ok(ArrayPath {
+            t: t.column("t_s").to_vec(),
+            cg: (0..t.rows())
+                .map(|r| nalgebra::Vector2::new(t.get(r, "array_cg_x_m"), t.get(r, "array_cg_y_m")))
+                .collect(),
+            heading_deg: t
+                .has("array_heading_deg")
+                .then(|| t.column("array_heading_deg").to_vec()),
+        })
+    }
+
+    /// Compares at the common times (equal to 1e-6 s); `None` when there are none.
+    pub fn compare(&self, other: &ArrayPath) -> Option<PathComparison> {
+        let (mut i, mut j) = (0, 0);
+        let (mut n, mut max, mut at, mut sum2) = (0usize, 0.0f64, 0.0, 0.0);
+        let mut hmax: Option<f64> = None;
+        while i < self.t.len() && j < other.t.len() {
+            let (a, b) = (self.t[i], other.t[j]);
+            if (a - b).abs() <= 1e-6 {
+                let d = (self.cg[i] - other.cg[j]).norm();
+                if d > max || n == 0 {
+                    max = d;
+                    at = a;
+                }
+                sum2 += d * d;
+                n += 1;
+                if let (Some(ha), Some(hb)) = (&self.heading_deg, &other.heading_deg) {
+                    let dh = units::wrap_deg_180(ha[i] - hb[j]).abs();
+                    hmax = Some(hmax.map_or(dh, |h| h.max(dh)));
+                }
+                i += 1;
+                j += 1;
+            } else if a < b {
+                i += 1;
+            } else {
+                j += 1;
+            }
+        }
+        (n > 0).then(|| PathComparison {
+            common: n,
+            max_m: max,
+            max_at_s: at,
+            rms_m: (sum2 / n as f64).sqrt(),
+            max_heading_deg: hmax,
+        })
+    }
+}

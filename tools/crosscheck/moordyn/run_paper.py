@@ -284,6 +284,9 @@ def run(args):
 
         if i == i_end:
             break
+        if i % (100 * steps_per_s) == 0:
+            print(f"t = {t:7.1f} s  wall {time.time() - wall0:7.1f} s",
+                  file=sys.stderr, flush=True)
         # Coupled tow point: exact position and velocity at the start of each
         # step; MoorDyn moves it linearly over the (single) internal step.
         force = moordyn.Step(system, [x, y, DEPTH_Z], [vx, vy, 0.0], t, dt)
