@@ -79,6 +79,8 @@ enum MethodArg {
     Adaptive,
     /// Dormand-Prince 5(4) with error control.
     Dopri5,
+    /// Linearly implicit Rosenbrock-W (ROS2) with error control, for fine chains.
+    Implicit,
     /// Fixed-step RK4 (the paper's); see --dt.
     Rk4,
 }
@@ -114,6 +116,10 @@ struct SimulateArgs {
     /// Integration method, replacing the scenario's.
     #[arg(long, value_enum)]
     method: Option<MethodArg>,
+    /// Relative and absolute tolerance of the adaptive methods (radians, rad/s), replacing
+    /// the scenario's rel_tol and abs_tol.
+    #[arg(long, value_name = "TOL", value_parser = positive_f64)]
+    tol: Option<f64>,
     /// Fixed RK4 step, seconds (with --method rk4).
     #[arg(long, value_name = "SECONDS", value_parser = positive_f64)]
     dt: Option<f64>,
@@ -186,11 +192,16 @@ fn simulate(a: &SimulateArgs) -> anyhow::Result<()> {
         sc.integrator.method = match m {
             MethodArg::Adaptive => scenario::MethodName::Adaptive,
             MethodArg::Dopri5 => scenario::MethodName::Dopri5,
+            MethodArg::Implicit => scenario::MethodName::Implicit,
             MethodArg::Rk4 => scenario::MethodName::Rk4,
         };
     }
     if let Some(dt) = a.dt {
         sc.integrator.dt_s = dt;
+    }
+    if let Some(tol) = a.tol {
+        sc.integrator.rel_tol = tol;
+        sc.integrator.abs_tol = tol;
     }
     if let Some(e) = a.every {
         sc.simulation.every_s = e;

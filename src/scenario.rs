@@ -221,6 +221,8 @@ pub enum MethodName {
     Adaptive,
     /// Dormand-Prince 5(4) with error control.
     Dopri5,
+    /// Linearly implicit Rosenbrock-W (ROS2) with error control, for fine chains.
+    Implicit,
     /// Fixed-step classical RK4 (the seed paper's).
     Rk4,
 }
@@ -231,6 +233,7 @@ impl MethodName {
         match self {
             MethodName::Adaptive => "adaptive",
             MethodName::Dopri5 => "dopri5",
+            MethodName::Implicit => "implicit",
             MethodName::Rk4 => "rk4",
         }
     }
@@ -982,6 +985,11 @@ impl Scenario {
                     max_step: g.max_step_s,
                 },
                 MethodName::Dopri5 => Method::Dopri5 {
+                    rel_tol: g.rel_tol,
+                    abs_tol: g.abs_tol,
+                    max_step: g.max_step_s,
+                },
+                MethodName::Implicit => Method::Implicit {
                     rel_tol: g.rel_tol,
                     abs_tol: g.abs_tol,
                     max_step: g.max_step_s,

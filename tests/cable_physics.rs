@@ -500,6 +500,52 @@ fn adaptive_agrees_with_fine_rk4() {
         },
     );
     assert!(max_dist(&fine, &dp) < 0.05);
+    // The Rosenbrock-W method is second order: at tolerance 1e-6 it is within 1 mm of the
+    // fine RK4 path (measured 0.001 m), at 1e-5 within 2 cm (measured 0.014 m).
+    for (tol, bound) in [(1e-6, 0.005), (1e-5, 0.05)] {
+        let im = cg_at(
+            &model,
+            &ship,
+            &times,
+            Method::Implicit {
+                rel_tol: tol,
+                abs_tol: tol,
+                max_step: 10.0,
+            },
+        );
+        let d = max_dist(&fine, &im);
+        assert!(d < bound, "implicit at {tol}: {d} m");
+    }
+}
+
+/// The linearly implicit method is stable where explicit ones are not: a fine chain (200 +
+/// 60 links, link transverse frequencies ~30 rad/s) on a straight tow takes steps of the
+/// maximum size, and through the turn it agrees with the explicit adaptive method.
+#[test]
+fn implicit_method_takes_large_steps_on_fine_chains() {
+    let model = paper_model(200, 60, 1.0, DragLaw::Morison);
+    let ship = straight_schedule(140.0);
+    let times = [0.0, 300.0];
+    let settings = IntegratorSettings {
+        method: Method::Implicit {
+            rel_tol: 1e-6,
+            abs_tol: 1e-6,
+            max_step: 10.0,
+        },
+        ..Default::default()
+    };
+    let run = simulate(&model, &ship, &times, &settings).unwrap();
+    // An explicit method needs ~2.8 / 30 s steps here (>3000 steps); the W-method's stable
+    // steps grow geometrically to the 10 s maximum.
+    assert!(run.stats.steps < 60, "{:?}", run.stats);
+    let sc = Scenario::paper();
+    let turn = sc.schedule().unwrap();
+    let times: Vec<f64> = (0..=8).map(|i| 700.0 + f64::from(i) * 40.0).collect();
+    let coarse = paper_model(100, 30, 1.0, DragLaw::Morison);
+    let a = cg_at(&coarse, &turn, &times, sc.integrator_settings().method);
+    let b = cg_at(&coarse, &turn, &times, settings.method);
+    // Both integrate the same model to ~1e-6 tolerance: within 1 cm.
+    assert!(max_dist(&a, &b) < 0.01, "{}", max_dist(&a, &b));
 }
 
 /// Refining the links converges the array CG path: the error against a fine chain falls

@@ -127,12 +127,17 @@ pub struct ChainModel {
 /// Scratch buffers for [`ChainModel::accelerations`] (one per thread; no allocation per call).
 #[derive(Debug, Clone, Default)]
 pub struct Workspace {
-    e: Vec<Vector2<f64>>,
-    n: Vec<Vector2<f64>>,
-    vbase: Vec<Vector2<f64>>,
+    pub(crate) e: Vec<Vector2<f64>>,
+    pub(crate) n: Vec<Vector2<f64>>,
+    pub(crate) vbase: Vec<Vector2<f64>>,
     u: Vec<Vector2<f64>>,
     c: Vec<f64>,
     dinv: Vec<f64>,
+    /// Articulated inertia and bias of the sub-chain below each link (A_{k+1}, b_{k+1}).
+    a_down: Vec<Matrix2<f64>>,
+    b_down: Vec<Vector2<f64>>,
+    /// Tension carried by the hinge at the distal end of each link, `-e_k . R_{k+1}` (N).
+    pub(crate) tension: Vec<f64>,
 }
 
 impl Workspace {
@@ -144,6 +149,9 @@ impl Workspace {
             self.u = vec![Vector2::zeros(); n];
             self.c = vec![0.0; n];
             self.dinv = vec![0.0; n];
+            self.a_down = vec![Matrix2::zeros(); n];
+            self.b_down = vec![Vector2::zeros(); n];
+            self.tension = vec![0.0; n];
         }
     }
 }
@@ -244,6 +252,11 @@ impl ChainModel {
     /// Uniform current, m/s.
     pub fn current(&self) -> Vector2<f64> {
         self.current
+    }
+
+    /// The quadrature rule per link (on [0, 1]).
+    pub(crate) fn rule(&self) -> &GaussLegendre {
+        &self.rule
     }
 
     /// Number of quadrature points per link.
@@ -445,6 +458,8 @@ impl ChainModel {
                 lk.added * n.x * n.y,
                 lk.mu + lk.added * n.y * n.y,
             );
+            ws.a_down[k] = a_next;
+            ws.b_down[k] = b_next;
             a_next = lam * l + a_next - u * u.transpose() * dinv;
             b_next = b_next - u * (c * dinv) - (e * (0.5 * l * l * lk.mu) + ae * l) * (w * w) - ff;
             ws.u[k] = u;
@@ -458,7 +473,16 @@ impl ChainModel {
             out[k] = thdd;
             let l = self.links[k].length;
             a += ws.n[k] * (l * thdd) - ws.e[k] * (l * thetadot[k] * thetadot[k]);
+            // The hinge force on link k + 1 is R = A a_k + b; its pull along -e_k is the
+            // tension there.
+            ws.tension[k] = -ws.e[k].dot(&(ws.a_down[k] * a + ws.b_down[k]));
         }
+    }
+
+    /// Hinge tensions (N) at the distal end of every link from the last
+    /// [`ChainModel::accelerations`] call with this workspace (0 at the free tail).
+    pub fn tensions<'w>(&self, ws: &'w Workspace) -> &'w [f64] {
+        &ws.tension
     }
 
     /// Dense joint-space mass matrix `M = sum_k int J_k^T Lambda_k J_k ds` (O(N^2) entries,

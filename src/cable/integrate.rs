@@ -31,6 +31,24 @@ pub trait OdeSystem {
             .position(|v| !v.is_finite())
             .map(|i| format!("state component {i} is not finite"))
     }
+
+    /// True when the system provides the linear solves of [`Method::Implicit`]
+    /// ([`OdeSystem::linearize`], [`OdeSystem::factor`], [`OdeSystem::solve`]).
+    fn supports_implicit(&self) -> bool {
+        false
+    }
+
+    /// Records the linearisation point `y` (whose right-hand side was the last evaluated).
+    fn linearize(&mut self, _y: &[f64]) {}
+
+    /// Prepares `W = I - hg J~` for the recorded point, `J~` the system's approximation of
+    /// its Jacobian.
+    fn factor(&mut self, _hg: f64) {}
+
+    /// Solves `W x = b`.
+    fn solve(&mut self, b: &[f64], x: &mut [f64]) {
+        x.copy_from_slice(b);
+    }
 }
 
 /// Integration method and its settings.
@@ -54,6 +72,21 @@ pub enum Method {
     },
     /// Dormand-Prince 5(4) with error control (Hairer's DOPRI5 coefficients).
     Dopri5 {
+        /// Relative tolerance.
+        rel_tol: f64,
+        /// Absolute tolerance (radians for angles, rad/s for rates).
+        abs_tol: f64,
+        /// Largest step, s.
+        max_step: f64,
+    },
+    /// The second-order, L-stable Rosenbrock-W method ROS2 (Verwer, Spee, Blom & Hundsdorfer
+    /// 1999, SIAM J. Sci. Comput. 20) with error control: `gamma = 1 + 1/sqrt 2`,
+    /// `W k1 = f(t, y)`, `W k2 = f(t + h, y + h k1) - 2 k1`, `y1 = y + 3/2 h k1 + 1/2 h k2`,
+    /// error estimate `h (k1 + k2) / 2` against the embedded first-order `y + h k1`, with
+    /// `W = I - gamma h J~`. As a W-method it keeps its order for any approximation `J~` of
+    /// the Jacobian; the chain supplies one carrying the stiff tension and drag terms and
+    /// solves with it in O(N), so fine chains take steps set by accuracy, not stability.
+    Implicit {
         /// Relative tolerance.
         rel_tol: f64,
         /// Absolute tolerance (radians for angles, rad/s for rates).
@@ -203,6 +236,31 @@ pub fn integrate<S: OdeSystem>(
             &mut stats,
             &mut observe,
         )?,
+        Method::Implicit {
+            rel_tol,
+            abs_tol,
+            max_step,
+        } => {
+            if !sys.supports_implicit() {
+                return Err(Error::invalid(
+                    "integrator",
+                    "method",
+                    "this system has no implicit solver; use an explicit method",
+                ));
+            }
+            rosenbrock(
+                sys,
+                &mut y,
+                t,
+                &stops,
+                breakpoints,
+                rel_tol,
+                abs_tol,
+                max_step,
+                &mut stats,
+                &mut observe,
+            )?
+        }
         Method::Dopri5 {
             rel_tol,
             abs_tol,
@@ -354,6 +412,107 @@ fn adaptive<S: OdeSystem>(
         // A breakpoint ends the piece: re-evaluate the derivative with the next formula.
         if !is_output || breakpoints.contains(&stop) {
             fsal_valid = false;
+        }
+    }
+    Ok(())
+}
+
+/// The ROS2 driver (see [`Method::Implicit`]): two right-hand sides and two linear solves
+/// per step; step control `h_new = h min(2, max(0.2, 0.9 err^-1/2))`.
+#[allow(clippy::too_many_arguments)]
+fn rosenbrock<S: OdeSystem>(
+    sys: &mut S,
+    y: &mut Vec<f64>,
+    mut t: f64,
+    stops: &[(f64, bool)],
+    breakpoints: &[f64],
+    rel_tol: f64,
+    abs_tol: f64,
+    max_step: f64,
+    stats: &mut Stats,
+    observe: &mut impl FnMut(f64, &[f64]),
+) -> Result<()> {
+    const GAMMA: f64 = 1.0 + std::f64::consts::FRAC_1_SQRT_2;
+    let n = y.len();
+    let piece_of = |t: f64| breakpoints.partition_point(|&b| b <= t);
+    let (mut f0, mut f1) = (vec![0.0; n], vec![0.0; n]);
+    let (mut k1, mut k2) = (vec![0.0; n], vec![0.0; n]);
+    let (mut tmp, mut ynew) = (vec![0.0; n], vec![0.0; n]);
+    let mut h = (max_step * 0.01).min(1.0);
+    let mut linearized = false;
+    for &(stop, is_output) in stops {
+        if stop <= t {
+            if is_output && stop == t {
+                observe(t, y);
+            }
+            continue;
+        }
+        let piece = piece_of(t);
+        while t < stop {
+            if !linearized {
+                sys.rhs(t, piece, y, &mut f0);
+                stats.rhs_evals += 1;
+                sys.linearize(y);
+                linearized = true;
+            }
+            let remaining = stop - t;
+            let mut hs = h.min(max_step);
+            let lands = hs >= remaining * (1.0 - 1e-12);
+            if lands {
+                hs = remaining;
+            } else if hs > 0.5 * remaining {
+                hs = 0.5 * remaining;
+            }
+            if hs <= 1e-12 * t.abs().max(1.0) {
+                return Err(Error::StepSizeUnderflow { t_s: t, step_s: hs });
+            }
+            sys.factor(GAMMA * hs);
+            sys.solve(&f0, &mut k1);
+            for i in 0..n {
+                tmp[i] = y[i] + hs * k1[i];
+            }
+            sys.rhs(t + hs, piece, &tmp, &mut f1);
+            stats.rhs_evals += 1;
+            for i in 0..n {
+                f1[i] -= 2.0 * k1[i];
+            }
+            sys.solve(&f1, &mut k2);
+            let mut sum = 0.0;
+            for i in 0..n {
+                ynew[i] = y[i] + hs * (1.5 * k1[i] + 0.5 * k2[i]);
+                let e = 0.5 * hs * (k1[i] + k2[i]);
+                let sc = abs_tol + rel_tol * y[i].abs().max(ynew[i].abs());
+                sum += (e / sc) * (e / sc);
+            }
+            let err = (sum / n as f64).sqrt();
+            if err.is_finite() && err <= 1.0 {
+                t = if lands { stop } else { t + hs };
+                std::mem::swap(y, &mut ynew);
+                stats.steps += 1;
+                linearized = false;
+                if let Some(reason) = sys.check(y) {
+                    return Err(Error::Diverged {
+                        t_s: t,
+                        reason,
+                        advice: "tighten [integrator] rel_tol/abs_tol or reduce max_step_s"
+                            .to_string(),
+                    });
+                }
+                let fac = (0.9 * err.max(1e-10).powf(-0.5)).clamp(0.2, 2.0);
+                let hn = hs * fac;
+                h = if lands { hn.max(h) } else { hn };
+            } else {
+                stats.rejected += 1;
+                let fac = if err.is_finite() {
+                    (0.9 * err.powf(-0.5)).clamp(0.2, 1.0)
+                } else {
+                    0.1
+                };
+                h = hs * fac;
+            }
+        }
+        if is_output {
+            observe(t, y);
         }
     }
     Ok(())
@@ -577,8 +736,12 @@ fn initial_step<S: OdeSystem>(
 mod tests {
     use super::*;
 
-    /// Harmonic oscillator y'' = -y, exact solution cos t.
-    struct Osc;
+    /// Harmonic oscillator y'' = -y, exact solution cos t; its W-matrix uses `jscale` times
+    /// the exact Jacobian (a W-method keeps its order for any approximation).
+    struct Osc {
+        jscale: f64,
+        hg: f64,
+    }
     impl OdeSystem for Osc {
         fn dim(&self) -> usize {
             2
@@ -587,11 +750,29 @@ mod tests {
             d[0] = y[1];
             d[1] = -y[0];
         }
+        fn supports_implicit(&self) -> bool {
+            true
+        }
+        fn factor(&mut self, hg: f64) {
+            self.hg = hg * self.jscale;
+        }
+        fn solve(&mut self, b: &[f64], x: &mut [f64]) {
+            // W = [[1, -g], [g, 1]]: det = 1 + g^2.
+            let g = self.hg;
+            let det = 1.0 + g * g;
+            x[0] = (b[0] + g * b[1]) / det;
+            x[1] = (b[1] - g * b[0]) / det;
+        }
     }
 
     fn run(method: Method, t_end: f64) -> (f64, Stats) {
+        run_with(method, t_end, 1.0)
+    }
+
+    fn run_with(method: Method, t_end: f64, jscale: f64) -> (f64, Stats) {
         let mut last = 0.0;
-        let stats = integrate(&mut Osc, 0.0, &[1.0, 0.0], &[], &[t_end], method, |_, y| {
+        let mut sys = Osc { jscale, hg: 0.0 };
+        let stats = integrate(&mut sys, 0.0, &[1.0, 0.0], &[], &[t_end], method, |_, y| {
             last = y[0];
         })
         .unwrap();
@@ -600,11 +781,51 @@ mod tests {
 
     #[test]
     fn rk4_is_fourth_order_on_the_oscillator() {
-        // Halving dt divides the error by 2^4 = 16 asymptotically.
-        let e1 = (run(Method::Rk4 { dt: 0.1 }, 10.0).0 - 10f64.cos()).abs();
-        let e2 = (run(Method::Rk4 { dt: 0.05 }, 10.0).0 - 10f64.cos()).abs();
-        let order = (e1 / e2).log2();
+        // Halving dt divides the error by 2^4 = 16 asymptotically. The error at one instant
+        // mixes phase and amplitude errors (their ratio varies with t), so measure the
+        // largest error over a grid of instants.
+        let max_err = |dt: f64| {
+            let outs: Vec<f64> = (1..=40).map(|i| f64::from(i) * 0.25).collect();
+            let mut worst = 0.0f64;
+            let mut sys = Osc {
+                jscale: 1.0,
+                hg: 0.0,
+            };
+            integrate(
+                &mut sys,
+                0.0,
+                &[1.0, 0.0],
+                &[],
+                &outs,
+                Method::Rk4 { dt },
+                |t, y| {
+                    worst = worst.max((y[0] - t.cos()).abs());
+                },
+            )
+            .unwrap();
+            worst
+        };
+        let order = (max_err(0.05) / max_err(0.025)).log2();
         assert!((order - 4.0).abs() < 0.1, "observed order {order}");
+    }
+
+    /// ROS2 is second order for the exact Jacobian and for a wrong one (a W-method): with a
+    /// fixed step forced by max_step and loose tolerances, halving the step divides the error
+    /// by ~4.
+    #[test]
+    fn ros2_is_second_order_for_any_jacobian() {
+        for jscale in [1.0, 0.3, 0.0] {
+            let err = |h: f64| {
+                let m = Method::Implicit {
+                    rel_tol: 1e3,
+                    abs_tol: 1e3,
+                    max_step: h,
+                };
+                (run_with(m, 10.0, jscale).0 - 10f64.cos()).abs()
+            };
+            let order = (err(0.02) / err(0.01)).log2();
+            assert!((order - 2.0).abs() < 0.15, "jscale {jscale}: order {order}");
+        }
     }
 
     #[test]

@@ -2,6 +2,7 @@
 //! wake-following baseline.
 
 mod chain;
+mod implicit;
 pub mod integrate;
 mod sim;
 pub mod steady;

@@ -3,6 +3,7 @@
 use nalgebra::Vector2;
 
 use super::chain::{ArrayPose, ChainModel, Workspace};
+use super::implicit::ShiftedSolver;
 use super::integrate::{self, Method, OdeSystem, Stats};
 use crate::error::{Error, Result};
 use crate::ship::{ShipState, Trajectory};
@@ -31,6 +32,7 @@ pub struct ChainSystem<'a> {
     ship: &'a dyn Trajectory,
     ws: Workspace,
     max_rate: f64,
+    solver: ShiftedSolver,
 }
 
 impl<'a> ChainSystem<'a> {
@@ -41,6 +43,7 @@ impl<'a> ChainSystem<'a> {
             ship,
             ws: Workspace::default(),
             max_rate,
+            solver: ShiftedSolver::default(),
         }
     }
 }
@@ -58,6 +61,23 @@ impl OdeSystem for ChainSystem<'_> {
         dth.copy_from_slice(thetadot);
         self.model
             .accelerations(st.vel, st.acc, theta, thetadot, &mut self.ws, dthd);
+    }
+
+    fn supports_implicit(&self) -> bool {
+        true
+    }
+
+    fn linearize(&mut self, y: &[f64]) {
+        let n = self.model.len();
+        self.solver.linearize(self.model, &self.ws, &y[n..]);
+    }
+
+    fn factor(&mut self, hg: f64) {
+        self.solver.factor(self.model, hg);
+    }
+
+    fn solve(&mut self, b: &[f64], x: &mut [f64]) {
+        self.solver.solve(self.model, b, x);
     }
 
     fn check(&self, y: &[f64]) -> Option<String> {

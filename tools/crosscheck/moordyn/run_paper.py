@@ -23,6 +23,7 @@ import argparse
 import json
 import math
 import os
+import shutil
 import sys
 import tempfile
 import time
@@ -297,6 +298,7 @@ def run(args):
             diag["tow_tension_t0_N"] = tension
     wall = time.time() - wall0
     moordyn.Close(system)
+    shutil.rmtree(workdir, ignore_errors=True)
 
     with open(args.out, "w") as f:
         f.write("t_s,array_cg_x_m,array_cg_y_m,array_head_x_m,array_head_y_m,"
