@@ -25,6 +25,10 @@ fn reference(name: &str) -> Vec<(f64, Vector2<f64>)> {
 
 fn ours(cable_links: usize, array_links: usize, times: &[f64]) -> (ChainModel, Vec<Vector2<f64>>) {
     let mut sc = Scenario::paper();
+    if cable_links + array_links > 100 {
+        // Fine chains: the linearly implicit method (explicit steps would shrink like 1/N).
+        sc.integrator.method = towed_tma::scenario::MethodName::Implicit;
+    }
     for s in &mut sc.cable.sections {
         s.ca = 0.0;
         s.links = if s.array { array_links } else { cable_links };
@@ -73,4 +77,14 @@ fn the_papers_two_plus_one_links_differ_by_tens_of_metres() {
         d > 10.0,
         "only {d} m: the comparison would not see a coarse model"
     );
+}
+
+/// Both codes converge to the same continuum solution: our 160 + 48 links and MoorDyn's
+/// 200 + 76 segments agree to a few centimetres (measured 0.052 m; MoorDyn's own remaining
+/// discretisation error is ~0.01 m by its 60/120/200 sequence, ours ~0.02 m against 240 + 72
+/// links, and its 1.7 cm of elastic stretch shifts the array aft).
+#[test]
+fn converged_models_of_both_codes_agree_to_centimetres() {
+    let d = max_cg_difference(160, 48, "moordyn_paper_200_76.csv");
+    assert!(d < 0.1, "max CG difference {d} m");
 }
