@@ -423,27 +423,44 @@ impl ChainModel {
     ) {
         let nl = self.links.len();
         ws.resize(nl);
+        // Re-slice everything to length nl once, so the loops index without bounds checks.
+        let links = &self.links[..nl];
+        let (theta, thetadot, out) = (&theta[..nl], &thetadot[..nl], &mut out[..nl]);
+        let Workspace {
+            e: ws_e,
+            n: ws_n,
+            vbase: ws_vb,
+            u: ws_u,
+            c: ws_c,
+            dinv: ws_dinv,
+            a_down: ws_ad,
+            b_down: ws_bd,
+            tension: ws_t,
+        } = ws;
+        let (ws_e, ws_n, ws_vb) = (&mut ws_e[..nl], &mut ws_n[..nl], &mut ws_vb[..nl]);
+        let (ws_u, ws_c, ws_dinv) = (&mut ws_u[..nl], &mut ws_c[..nl], &mut ws_dinv[..nl]);
+        let (ws_ad, ws_bd, ws_t) = (&mut ws_ad[..nl], &mut ws_bd[..nl], &mut ws_t[..nl]);
         // Forward sweep: link directions and hinge velocities.
         let mut v = tow_vel;
         for k in 0..nl {
             let (s, c) = sin_cos(theta[k]);
             let e = Vector2::new(c, s);
             let n = Vector2::new(-s, c);
-            ws.e[k] = e;
-            ws.n[k] = n;
-            ws.vbase[k] = v;
-            v += n * (self.links[k].length * thetadot[k]);
+            ws_e[k] = e;
+            ws_n[k] = n;
+            ws_vb[k] = v;
+            v += n * (links[k].length * thetadot[k]);
         }
         // Backward sweep from the free tail.
         let mut a_next = Matrix2::zeros();
         let mut b_next = Vector2::zeros();
         for k in (0..nl).rev() {
-            let lk = &self.links[k];
-            let (e, n) = (ws.e[k], ws.n[k]);
+            let lk = &links[k];
+            let (e, n) = (ws_e[k], ws_n[k]);
             let l = lk.length;
             let w = thetadot[k];
             // Drag resultant F and moment tau about the hinge by Gauss-Legendre.
-            let vb = ws.vbase[k] - self.current;
+            let vb = ws_vb[k] - self.current;
             let (ff, tau) = self.drag_resultant(lk, e, n, vb, w);
             let mn = lk.mu + lk.added;
             let an = a_next * n;
@@ -458,24 +475,24 @@ impl ChainModel {
                 lk.added * n.x * n.y,
                 lk.mu + lk.added * n.y * n.y,
             );
-            ws.a_down[k] = a_next;
-            ws.b_down[k] = b_next;
+            ws_ad[k] = a_next;
+            ws_bd[k] = b_next;
             a_next = lam * l + a_next - u * u.transpose() * dinv;
             b_next = b_next - u * (c * dinv) - (e * (0.5 * l * l * lk.mu) + ae * l) * (w * w) - ff;
-            ws.u[k] = u;
-            ws.c[k] = c;
-            ws.dinv[k] = dinv;
+            ws_u[k] = u;
+            ws_c[k] = c;
+            ws_dinv[k] = dinv;
         }
         // Forward sweep: accelerations.
         let mut a = tow_acc;
         for k in 0..nl {
-            let thdd = (ws.u[k].dot(&a) + ws.c[k]) * ws.dinv[k];
+            let thdd = (ws_u[k].dot(&a) + ws_c[k]) * ws_dinv[k];
             out[k] = thdd;
-            let l = self.links[k].length;
-            a += ws.n[k] * (l * thdd) - ws.e[k] * (l * thetadot[k] * thetadot[k]);
+            let l = links[k].length;
+            a += ws_n[k] * (l * thdd) - ws_e[k] * (l * thetadot[k] * thetadot[k]);
             // The hinge force on link k + 1 is R = A a_k + b; its pull along -e_k is the
             // tension there.
-            ws.tension[k] = -ws.e[k].dot(&(ws.a_down[k] * a + ws.b_down[k]));
+            ws_t[k] = -ws_e[k].dot(&(ws_ad[k] * a + ws_bd[k]));
         }
     }
 
@@ -602,7 +619,10 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     // |q| < 2^20, and the split's residual times q stays below 1e-21 for |x| < 1e5.
     const P1: f64 = 1.570_796_326_734_125_614_166_259_765_625;
     const P2: f64 = 6.077_100_506_506_192e-11;
-    let q = (x * std::f64::consts::FRAC_2_PI).round();
+    // Round to nearest by the 1.5 * 2^52 trick (exact for |t| < 2^51; `f64::round` is a
+    // software routine on baseline x86-64).
+    const MAGIC: f64 = 6_755_399_441_055_744.0;
+    let q = (x * std::f64::consts::FRAC_2_PI + MAGIC) - MAGIC;
     let r = (x - q * P1) - q * P2;
     let r2 = r * r;
     // sin r = r (1 - r^2/3! + r^4/5! - ...), cos r = 1 - r^2/2! + r^4/4! - ...
