@@ -47,6 +47,12 @@ pub fn rad_to_deg(rad: f64) -> f64 {
 /// Wraps an angle in radians to (-pi, pi].
 #[inline]
 pub fn wrap_pi(a: f64) -> f64 {
+    // Fast path (the common case: residuals and differences of nearby angles). For a in
+    // (-pi, pi) the formula below returns a unchanged, and pi maps to pi, so this changes
+    // no result; it avoids `floor`, a library call on baseline x86-64.
+    if a > -PI && a <= PI {
+        return a;
+    }
     let w = a - TAU * ((a + PI) / TAU).floor();
     // `w` is in [-pi, pi); move -pi to +pi so the interval is (-pi, pi].
     if w <= -PI { w + TAU } else { w }
