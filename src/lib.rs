@@ -26,6 +26,7 @@ pub mod error;
 pub mod quadrature;
 pub mod scenario;
 pub mod ship;
+pub mod tracking;
 pub mod units;
 
 pub use error::{Error, Result};
