@@ -1,0 +1,77 @@
+//! The filter interface shared by the extended, unscented and cubature Kalman filters.
+
+use nalgebra::{SMatrix, SVector};
+
+use crate::error::Result;
+
+use super::models::{MeasurementModel, MotionModel};
+use super::state::GaussianState;
+
+/// The innovation of one update: `nu = residual(z, z_hat)`, its covariance `S`, and the
+/// normalised innovation squared `NIS = nu^T S^-1 nu` (chi-square with `M` degrees of
+/// freedom for a consistent filter; Bar-Shalom et al. 2001, sec. 5.4).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Innovation<const M: usize> {
+    /// `nu`, wrapped by the measurement model.
+    pub value: SVector<f64, M>,
+    /// `S`, the predicted covariance of `nu` (includes `R`).
+    pub cov: SMatrix<f64, M, M>,
+    /// `nu^T S^-1 nu`.
+    pub nis: f64,
+}
+
+/// The result of a measurement update: the new state and the innovation that produced it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Update<const M: usize> {
+    /// The posterior.
+    pub state: GaussianState,
+    /// The innovation and its covariance.
+    pub innovation: Innovation<M>,
+}
+
+/// A Gaussian filter: prediction through a [`MotionModel`], update through a
+/// [`MeasurementModel`], with value semantics (inputs are borrowed, new values returned).
+///
+/// Every `Ok` state is finite with a symmetric positive definite covariance (checked by a
+/// Cholesky factorisation); otherwise the call returns [`crate::Error::NotPositiveDefinite`]
+/// or [`crate::Error::NonFinite`] naming the stage, which a tracker can count as a lost
+/// track. No method panics on bad numbers.
+pub trait Filter: Send + Sync {
+    /// What a prediction carries to the update: at least the predicted [`GaussianState`]
+    /// (available through `AsRef`), and for some filters more (the propagated sigma points
+    /// of [`super::UpdatePoints::Propagate`]). `From<GaussianState>` builds a prediction
+    /// from a bare state (no extra information).
+    type Prediction: AsRef<GaussianState> + From<GaussianState> + Clone + Send + Sync;
+
+    /// A short name for messages ("EKF", "UKF", "CKF").
+    fn name(&self) -> &'static str;
+
+    /// Predicts `state` forward by `dt` seconds.
+    fn predict<Mo: MotionModel + ?Sized>(
+        &self,
+        state: &GaussianState,
+        motion: &Mo,
+        dt: f64,
+    ) -> Result<Self::Prediction>;
+
+    /// Updates a prediction with the measurement `z` of model `model`.
+    fn update<H: MeasurementModel<M> + ?Sized, const M: usize>(
+        &self,
+        prediction: &Self::Prediction,
+        z: &SVector<f64, M>,
+        model: &H,
+    ) -> Result<Update<M>>;
+
+    /// [`Filter::predict`] then [`Filter::update`].
+    fn step<Mo: MotionModel + ?Sized, H: MeasurementModel<M> + ?Sized, const M: usize>(
+        &self,
+        state: &GaussianState,
+        motion: &Mo,
+        dt: f64,
+        z: &SVector<f64, M>,
+        model: &H,
+    ) -> Result<Update<M>> {
+        let p = self.predict(state, motion, dt)?;
+        self.update(&p, z, model)
+    }
+}
