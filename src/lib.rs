@@ -15,6 +15,9 @@
 //! scenario file (TOML)                               scenario
 //!   -> ship trajectory (tow point p, v, a at any t)  ship
 //!   -> cable-array dynamics (array CG, heading, ...)  cable
+//!   -> truth target, bearings at the true array       tracking::truth
+//!   -> trackers (EKF, UKF, CKF) told the sensor pose  tracking
+//!   -> metrics (errors, NEES/NIS, loss, PCRLB)        metrics
 //! ```
 //!
 //! Conventions are owned by [`units`]: SI and mathematical angles inside, knots and nautical
@@ -23,6 +26,7 @@
 pub mod cable;
 pub mod csvio;
 pub mod error;
+pub mod metrics;
 pub mod quadrature;
 pub mod scenario;
 pub mod ship;
