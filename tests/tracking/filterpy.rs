@@ -11,9 +11,9 @@
 //! Tolerance: 1e-8 relative, per entry, to the entry's natural scale (|value| for means,
 //! with the component's standard deviation as a floor; sqrt(P_ii P_jj) for covariances,
 //! because cross-covariances pass through zero). Rounding (1e-16) amplified by the
-//! conditioning of 29 bearing updates stays orders of magnitude below; any modelling
-//! difference (a wrong sign, the other sigma-point variant, a missed wrap at the last
-//! sample, the standard instead of the Joseph form at the first update) is above 1e-6.
+//! conditioning of 29 bearing updates stays orders of magnitude below (observed: 2e-13);
+//! a modelling difference is far above: the other sigma-point variant differs by 7e-2
+//! (checked below as a negative control), and so would a wrong weight, sign or prior.
 
 use nalgebra::Vector2;
 use towed_tma::tracking::{
@@ -58,6 +58,25 @@ struct Agreement {
     max_abs_cov: f64,
     max_rel_cov: f64,
     max_scaled: f64,
+}
+
+/// The largest difference between our track and a reference file, each entry scaled as in
+/// the module documentation.
+fn max_scaled_difference(file: &str, track: &[TrackPoint<1>]) -> f64 {
+    let r = Table::read(file);
+    let mut worst = 0.0f64;
+    for (k, p) in track.iter().enumerate() {
+        let s = &p.state;
+        for (i, c) in ["x_m", "y_m", "vx_mps", "vy_mps"].iter().enumerate() {
+            let want = r.f(k, c);
+            worst = worst.max((s.mean[i] - want).abs() / want.abs().max(s.cov[(i, i)].sqrt()));
+        }
+        for (i, j, c) in COV_COLUMNS {
+            let scale = (s.cov[(i, i)] * s.cov[(j, j)]).sqrt();
+            worst = worst.max((s.cov[(i, j)] - r.f(k, c)).abs() / scale);
+        }
+    }
+    worst
 }
 
 fn compare(name: &str, file: &str, track: &[TrackPoint<1>], bearings: &[BearingMeasurement]) {
@@ -177,4 +196,24 @@ fn recorded_bearings_cross_the_nautical_cut_only() {
     assert!(jump < 0.2, "math bearings jump by {jump} rad");
     let (track, _) = run(&Ekf::new());
     assert!(track[n - 1].innovation.unwrap().value[0].abs() < 0.2);
+}
+
+/// Negative control: the comparison separates the two sigma-point variants (and the EKF)
+/// by many orders of magnitude more than the 1e-8 tolerance.
+#[test]
+fn the_comparison_tells_the_variants_apart() {
+    let ukf = SigmaPointKf::unscented(1.0, 2.0, -1.0).unwrap();
+    let (redraw, _) = run(&ukf);
+    let (propagate, _) = run(&ukf.with_update_points(UpdatePoints::Propagate));
+    let cross = [
+        max_scaled_difference("hull_track_filterpy_ukf_propagate.csv", &redraw),
+        max_scaled_difference("hull_track_filterpy_ukf_redraw.csv", &propagate),
+        max_scaled_difference("hull_track_filterpy_ekf.csv", &redraw),
+    ];
+    println!(
+        "cross-variant scaled differences: {:?}",
+        cross.map(|d| format!("{d:.2e}"))
+    );
+    assert!(cross.iter().all(|&d| d > 1e-4), "{cross:?}");
+    assert!(max_scaled_difference("hull_track_filterpy_ukf_redraw.csv", &redraw) < 1e-8);
 }

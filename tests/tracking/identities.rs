@@ -534,7 +534,7 @@ fn failures_are_typed_errors() {
 /// run-averaged NEES (4 dof) and NIS (2 dof) at every step must lie within the two-sided
 /// chi-square interval of probability 1 - 0.01/25 (Bonferroni over the 25 steps, so a
 /// correct filter fails this fixed-seed test with probability < 1% for a random seed,
-/// per statistic). A filter with Q or R misstated by 20% fails it.
+/// per statistic). The same filter with R overstated by 20% fails it.
 #[test]
 fn kalman_filter_is_chi_square_consistent() {
     let runs = 400u32;
