@@ -130,7 +130,9 @@ pub(crate) fn mul_t<const R: usize, const K: usize, const C: usize>(
 #[inline]
 pub(crate) fn all_finite(v: &[f64]) -> bool {
     // x * 0 is 0 for finite x and NaN for an infinity or a NaN, so the sum is (+/-) 0
-    // exactly when every value is finite: branch-free (measured faster than `all`).
+    // exactly when every value is finite. Branch-free; in the EKF benchmark it measured
+    // faster than `all(is_finite)` and than bitwise variants (the check mostly waits for
+    // the values it checks).
     v.iter().map(|x| x * 0.0).sum::<f64>() == 0.0
 }
 
