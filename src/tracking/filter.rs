@@ -32,10 +32,12 @@ pub struct Update<const M: usize> {
 /// A Gaussian filter: prediction through a [`MotionModel`], update through a
 /// [`MeasurementModel`], with value semantics (inputs are borrowed, new values returned).
 ///
-/// Every `Ok` state is finite with a symmetric positive definite covariance (checked by a
-/// Cholesky factorisation); otherwise the call returns [`crate::Error::NotPositiveDefinite`]
-/// or [`crate::Error::NonFinite`] naming the stage, which a tracker can count as a lost
-/// track. No method panics on bad numbers.
+/// Every updated state is finite with a symmetric positive definite covariance (checked by
+/// a Cholesky-type factorisation); predictions are checked finite, and their definiteness
+/// wherever a factor is needed (sigma points, `S`) and at the latest in the next update.
+/// A failure is [`crate::Error::NotPositiveDefinite`] or [`crate::Error::NonFinite`]
+/// naming the stage, which a tracker can count as a lost track. No method panics on bad
+/// numbers, and none returns a NaN as `Ok`.
 pub trait Filter: Send + Sync {
     /// What a prediction carries to the update: at least the predicted [`GaussianState`]
     /// (available through `AsRef`), and for some filters more (the propagated sigma points

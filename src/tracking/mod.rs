@@ -27,7 +27,7 @@
 //!
 //! Angles wrap in one place: the measurement model's `residual` (to (-pi, pi]) and `mean`
 //! (about the central sigma point). Covariances stay symmetric positive definite: every
-//! state a filter returns has passed a Cholesky factorisation, and a failure is an
+//! updated state has passed a positive-definiteness test, and a failure is an
 //! [`crate::Error::NotPositiveDefinite`] or [`crate::Error::NonFinite`], never a panic or
 //! a NaN.
 //!
