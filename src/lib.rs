@@ -25,6 +25,7 @@
 
 pub mod cable;
 pub mod csvio;
+pub mod engagement;
 pub mod error;
 pub mod metrics;
 pub mod quadrature;
