@@ -90,6 +90,13 @@ pub enum Error {
         /// What went wrong.
         message: String,
     },
+
+    /// A picture could not be drawn (the plotting library refused the layout).
+    #[error("plot: {message}")]
+    Plot {
+        /// What went wrong.
+        message: String,
+    },
 }
 
 impl Error {

@@ -1,6 +1,8 @@
 //! Human- and machine-facing output: CSV writers and text tables. Formatting lives here;
 //! the numbers come from the library's modules.
 
+pub mod plot;
+
 use std::fmt::Write as _;
 
 use crate::cable::steady::SteadyState;
