@@ -40,6 +40,45 @@ enum Command {
     /// array_heading_deg) at their common times: the largest and RMS distance between the
     /// array CGs (metres) and the largest heading difference (degrees).
     Compare(CompareArgs),
+    /// Draw pictures as SVG: the engagement, or a Monte Carlo study.
+    #[command(subcommand)]
+    Plot(PlotCommand),
+}
+
+#[derive(Subcommand, Debug)]
+enum PlotCommand {
+    /// The engagement: ship track, the cable and array every few minutes, the array CG path
+    /// (cable and wake-following models), the target's nominal track, and a second panel
+    /// enlarged on the manoeuvre. North up, equal axis scales, metres or kilometres.
+    Engagement(PlotEngagementArgs),
+    /// A Monte Carlo study from an `mc` output directory (per_step.csv, summary.csv):
+    /// position RMSE against time for each filter x sensor model with the PCRLB, and ANEES
+    /// with its chi-square band, on log axes; track loss in the legend.
+    Study(PlotStudyArgs),
+}
+
+#[derive(Args, Debug)]
+struct PlotEngagementArgs {
+    #[command(flatten)]
+    scenario: ScenarioArg,
+    /// Output SVG file.
+    #[arg(long, value_name = "FILE.svg", default_value = "engagement.svg")]
+    out: PathBuf,
+    /// Interval between the drawn cable-and-array snapshots, seconds.
+    #[arg(long, value_name = "SECONDS", default_value_t = 120.0, value_parser = positive_f64)]
+    snapshot_every: f64,
+    /// The enlarged panel runs until this long after the manoeuvre ends, seconds.
+    #[arg(long, value_name = "SECONDS", default_value_t = 480.0, value_parser = nonneg_f64)]
+    zoom_after: f64,
+}
+
+#[derive(Args, Debug)]
+struct PlotStudyArgs {
+    /// The output directory of `mc`.
+    dir: PathBuf,
+    /// Output SVG file (default: DIR/study.svg).
+    #[arg(long, value_name = "FILE.svg")]
+    out: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
@@ -282,12 +321,34 @@ fn compare(a: &CompareArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn plot(c: &PlotCommand) -> anyhow::Result<()> {
+    match c {
+        PlotCommand::Engagement(a) => {
+            let sc = load_scenario(&a.scenario)?;
+            let opts = report::plot::EngagementOptions {
+                snapshot_every_s: a.snapshot_every,
+                zoom_after_s: a.zoom_after,
+                ..Default::default()
+            };
+            let e = report::plot::Engagement::from_scenario(&sc, &opts)?;
+            report::plot::write_svg(&a.out, &e.to_svg()?)?;
+            eprintln!("plot engagement: wrote {}", a.out.display());
+        }
+        PlotCommand::Study(a) => {
+            let out = report::plot::plot_study(&a.dir, a.out.as_deref())?;
+            eprintln!("plot study: wrote {}", out.display());
+        }
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Simulate(a) => simulate(a),
         Command::Steady(a) => steady(a),
         Command::Compare(a) => compare(a),
+        Command::Plot(c) => plot(c),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
