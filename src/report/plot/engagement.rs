@@ -536,21 +536,16 @@ impl Engagement {
                 style::display_sensor(&e.sensor)
             );
             v.push(LegendEntry {
-                swatch: Swatch::Line {
+                swatch: Swatch::Estimate {
                     color: hue.to_rgba(),
-                    width: 2,
+                    ellipse: hue.mix(ELLIPSE_ALPHA),
                     dash,
                 },
-                label: format!("{who}: estimates"),
-                class: format!("estimate-track {}", pair_class(&e.filter, &e.sensor)),
-            });
-            v.push(LegendEntry {
-                swatch: Swatch::Ellipse {
-                    color: hue.mix(ELLIPSE_ALPHA),
-                    dash,
-                },
-                label: format!("{who}: 2\u{03c3} position ellipses"),
-                class: format!("ellipse {}", pair_class(&e.filter, &e.sensor)),
+                label: format!("{who}: estimates, 2\u{03c3} ellipses"),
+                class: format!(
+                    "estimate-track ellipse {}",
+                    pair_class(&e.filter, &e.sensor)
+                ),
             });
         }
         v
@@ -675,7 +670,8 @@ impl Engagement {
         let vis = fit_equal_scale(&ext, dims.0, dims.1);
         let mut chart = build(&vis)?;
         let fmt = |v: &f64| tick_label(*v);
-        doc.tagged(Tag::solid("axes"), || {
+        let panel = if zoom.is_some() { "zoom" } else { "overview" };
+        doc.tagged(Tag::solid(format!("axes {panel}")), || {
             chart
                 .configure_mesh()
                 .x_desc(format!("east ({unit})"))
@@ -696,6 +692,7 @@ impl Engagement {
             chart: &chart,
             f,
             vis,
+            panel,
         };
 
         // The snapshots (in the zoom panel only those inside its window), then the paths, the
@@ -749,8 +746,11 @@ impl Engagement {
                 Tag::solid("target-track"),
             )?;
         }
-        for e in &self.estimates {
-            self.draw_estimates(&p, e)?;
+        // Estimates in the overview only: the zoom panel is about the towed system.
+        if zoom.is_none() {
+            for e in &self.estimates {
+                self.draw_estimates(&p, e)?;
+            }
         }
 
         // Markers and words.
@@ -856,13 +856,28 @@ struct Painter<'a, 'b> {
     chart: &'a XyChart<'b>,
     f: f64,
     vis: Rect,
+    /// Class token of the panel: `overview` or `zoom`.
+    panel: &'static str,
 }
 
 impl Painter<'_, '_> {
+    /// `tag` with the panel's class token added.
+    fn in_panel(&self, tag: Tag) -> Tag {
+        Tag {
+            class: format!("{} {}", tag.class, self.panel),
+            dash: tag.dash,
+        }
+    }
+
+    /// A solid tag of `class` in this panel.
+    fn class(&self, class: &str) -> Tag {
+        self.in_panel(Tag::solid(class))
+    }
+
     /// A frame around the plotting area.
     fn frame(&self) -> Result<()> {
         let v = &self.vis;
-        self.doc.tagged(Tag::solid("frame"), || {
+        self.doc.tagged(self.class("frame"), || {
             self.chart.plotting_area().draw(&Rectangle::new(
                 [(v.x0, v.y1), (v.x1, v.y0)],
                 style::INK.stroke_width(1),
@@ -888,7 +903,7 @@ impl Painter<'_, '_> {
         if pts.is_empty() {
             return Ok(());
         }
-        self.doc.set_tag(Some(tag));
+        self.doc.set_tag(Some(self.in_panel(tag)));
         for piece in clip_polyline(pts, &self.vis) {
             let xy: Vec<(f64, f64)> = piece.iter().map(|p| (p.x, p.y)).collect();
             self.chart
@@ -905,7 +920,7 @@ impl Painter<'_, '_> {
         if !self.vis.contains(q) {
             return Ok(());
         }
-        self.doc.tagged(Tag::solid(class), || {
+        self.doc.tagged(self.class(class), || {
             self.chart
                 .plotting_area()
                 .draw(&Circle::new((q.x, q.y), 3, color.filled()))
@@ -919,7 +934,7 @@ impl Painter<'_, '_> {
         if !self.vis.contains(q) {
             return Ok(());
         }
-        self.doc.tagged(Tag::solid(class), || {
+        self.doc.tagged(self.class(class), || {
             self.chart.plotting_area().draw(&Circle::new(
                 (q.x, q.y),
                 5,
@@ -943,7 +958,7 @@ impl Painter<'_, '_> {
         } else {
             (HPos::Left, dxy.0)
         };
-        self.doc.tagged(Tag::solid(class), || {
+        self.doc.tagged(self.class(class), || {
             self.chart.plotting_area().draw(
                 &(EmptyElement::at((q.x, q.y))
                     + Text::new(

@@ -87,9 +87,10 @@ enum Swatch {
     },
     /// A thick array segment after a thin cable segment (the snapshots).
     CableArray { cable: RGBColor, array: RGBColor },
-    /// A small ellipse outline.
-    Ellipse {
+    /// A line through a small ellipse outline (estimates and their ellipses).
+    Estimate {
         color: RGBAColor,
+        ellipse: RGBAColor,
         dash: Option<&'static str>,
     },
     /// A filled band.
@@ -149,18 +150,27 @@ fn draw_legend(
                     Ok(())
                 })?;
             }
-            Swatch::Ellipse { color, dash } => {
-                let pts: Vec<(i32, i32)> = (0..=24)
+            Swatch::Estimate {
+                color,
+                ellipse,
+                dash,
+            } => {
+                let ring: Vec<(i32, i32)> = (0..=24)
                     .map(|k| {
                         let u = std::f64::consts::TAU * f64::from(k) / 24.0;
                         (
-                            x0 + SWATCH_W / 2 + (15.0 * u.cos()).round() as i32,
+                            x0 + SWATCH_W / 2 + (11.0 * u.cos()).round() as i32,
                             yc + (7.0 * u.sin()).round() as i32,
                         )
                     })
                     .collect();
-                doc.tagged(Tag::dashed(class, *dash), || {
-                    root.draw(&PathElement::new(pts, color.stroke_width(1)))
+                doc.tagged(Tag::dashed(class, *dash), || -> crate::Result<()> {
+                    root.draw(&PathElement::new(ring, ellipse.stroke_width(1)))?;
+                    root.draw(&PathElement::new(
+                        vec![(x0, yc), (x0 + SWATCH_W, yc)],
+                        color.stroke_width(2),
+                    ))?;
+                    Ok(())
                 })?;
             }
             Swatch::Band { color } => {

@@ -565,7 +565,14 @@ impl Study {
                 &upper,
                 "Position RMSE over the runs that kept track, and the PCRLB",
             )?;
-            let chart = log_chart(&doc, &body, (x0, x1), &vals, "position RMSE (m), log scale")?;
+            let chart = log_chart(
+                &doc,
+                &body,
+                "rmse-panel",
+                (x0, x1),
+                &vals,
+                "position RMSE (m), log scale",
+            )?;
             for (i, members) in &pcrlb {
                 let s = &self.series[*i];
                 let class = if pcrlb.len() == 1 {
@@ -619,7 +626,14 @@ impl Study {
                 &lower,
                 "ANEES over the runs that kept track, with its two-sided 95% \u{03c7}\u{00b2} band",
             )?;
-            let chart = log_chart(&doc, &body, (x0, x1), &vals, "ANEES (4 dof), log scale")?;
+            let chart = log_chart(
+                &doc,
+                &body,
+                "anees-panel",
+                (x0, x1),
+                &vals,
+                "ANEES (4 dof), log scale",
+            )?;
             for run in band_runs(&band) {
                 let mut ring: Vec<(f64, f64)> =
                     run.iter().map(|(t, _, hi)| (t / 60.0, *hi)).collect();
@@ -698,6 +712,7 @@ fn titled(doc: &SvgDoc, area: &Area, title: &str) -> Result<Area> {
 fn log_chart<'a>(
     doc: &SvgDoc,
     body: &'a Area,
+    panel: &str,
     (x0, x1): (f64, f64),
     vals: &[f64],
     y_desc: &str,
@@ -721,7 +736,7 @@ fn log_chart<'a>(
         )?;
     let fx = |v: &f64| tick_label(*v);
     let fy = |v: &f64| tick_label(*v);
-    doc.tagged(Tag::solid("axes"), || {
+    doc.tagged(Tag::solid(format!("axes {panel}")), || {
         chart
             .configure_mesh()
             .x_desc("time (min)")
@@ -737,7 +752,7 @@ fn log_chart<'a>(
             .axis_style(style::INK.stroke_width(1))
             .draw()
     })?;
-    doc.tagged(Tag::solid("frame"), || {
+    doc.tagged(Tag::solid(format!("frame {panel}")), || {
         chart.plotting_area().draw(&Rectangle::new(
             [(x0, y1), (x1, y0)],
             style::INK.stroke_width(1),
