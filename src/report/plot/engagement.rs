@@ -175,6 +175,11 @@ impl TimeWindow {
 }
 
 /// Everything the engagement picture shows. Positions are metres, x east, y north.
+///
+/// The overview panel covers every track, snapshot and estimate position; the 2-sigma
+/// ellipses do not widen it (a prior's ellipse kilometres across would shrink everything
+/// else) and are clipped at its edge. The zoom panel covers the ship, the CG paths and the
+/// arrays during [`Engagement::zoom`], and shows no estimates.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Engagement {
     /// The picture's title.

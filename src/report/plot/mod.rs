@@ -8,7 +8,7 @@
 //! ## How the SVG is made
 //!
 //! plotters (SVG only, no font feature) lays out the axes, ticks and labels; a small backend
-//! of our own ([`svg`]) writes the elements. Text is written as SVG `<text>` elements and
+//! of our own (`plot/svg.rs`) writes the elements. Text is written as SVG `<text>` elements and
 //! drawn by whatever renders the SVG with its own sans-serif font, so neither the build nor
 //! the run needs a font file or a system font library. Layout needs text widths, which the
 //! backend estimates from average sans-serif glyph widths; the pictures leave room for the
@@ -16,6 +16,16 @@
 //! a dashed series stays one `<polyline>` with a `stroke-dasharray`, so a picture can be
 //! checked by reading it. Output is a pure function of the input: the same data give the
 //! same bytes.
+//!
+//! Why no font feature: plotters' `ttf` feature needs the system's font libraries
+//! (font-kit, fontconfig), and its `ab_glyph` feature needs a font file embedded in the
+//! binary (with its licence) — yet with either, an SVG backend still writes `<text>`
+//! elements that the viewer draws in a font of its choosing: the font backend would only
+//! sharpen the width estimates, for a face the viewer may not use. Without a font feature
+//! plotters' own width estimate is a flat 0.7 em per byte, hence our backend's per-glyph
+//! estimate. Why our own backend rather than plotters' `SVGBackend`: that one cannot tag
+//! elements, turns a dashed line into one element per dash, and writes the font family on
+//! every text element.
 //!
 //! ## Conventions
 //!
@@ -33,7 +43,7 @@ mod svg;
 pub use engagement::{
     Engagement, EngagementOptions, Estimate, EstimateSeries, Snapshot, TimeWindow, Track,
 };
-pub use study::{Study, StudySeries, anees_band, plot_study};
+pub use study::{PER_STEP_COLUMNS, SUMMARY_COLUMNS, Study, StudySeries, anees_band, plot_study};
 
 use plotters::coord::Shift;
 use plotters::drawing::DrawingAreaErrorKind;
