@@ -37,11 +37,20 @@ use crate::metrics::{self, RunMetrics, TrackLoss};
 use crate::scenario::{PriorMeans, Scenario, SigmaPointsSpec};
 use crate::sensor::{SensorGeometry, SensorModel};
 use crate::tracking::{
-    truth, BearingMeasurement, BearingModel, BearingPrior, Ekf, FilterFailure,
-    NearlyConstantVelocity, PriorDraw, SigmaPointKf, StateMatrix, StateVector, TrackPoint,
-    UpdatePoints,
+    BearingMeasurement, BearingModel, BearingPrior, Ekf, FilterFailure, NearlyConstantVelocity,
+    PriorDraw, SigmaPointKf, StateMatrix, StateVector, TrackPoint, UpdatePoints, truth,
 };
 use crate::units;
+
+/// The random stream of run `run` of a study with seed `seed`: ChaCha8 seeded with the seed,
+/// on stream `run` (independent streams of one key, so any run can be drawn on its own, in
+/// any order, on any thread or machine).
+pub fn run_rng(seed: u64, run: u64) -> rand_chacha::ChaCha8Rng {
+    use rand::SeedableRng;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(run);
+    rng
+}
 
 /// The filters a study can run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -259,7 +268,9 @@ impl Engagement {
         let bearings = truth
             .iter()
             .zip(&self.geometry.truth)
-            .map(|(x, s)| truth::noisy_bearing(&Vector2::new(x[0], x[1]), &s.position, self.bearing_sd, rng))
+            .map(|(x, s)| {
+                truth::noisy_bearing(&Vector2::new(x[0], x[1]), &s.position, self.bearing_sd, rng)
+            })
             .collect();
         Ok(RunDraw {
             truth,
@@ -270,7 +281,11 @@ impl Engagement {
 
     /// The bearing measurements as tracker `sensor` sees them: the drawn values, each with
     /// the sensor position that model assumes.
-    pub fn measurements<R>(&self, draw: &RunDraw<R>, sensor: SensorModel) -> Result<Vec<BearingMeasurement>> {
+    pub fn measurements<R>(
+        &self,
+        draw: &RunDraw<R>,
+        sensor: SensorModel,
+    ) -> Result<Vec<BearingMeasurement>> {
         let poses = self.geometry.poses(sensor);
         draw.bearings
             .iter()
@@ -280,9 +295,15 @@ impl Engagement {
     }
 
     /// The prior a tracker using `sensor` starts from in this run.
-    pub fn prior_for<R: Rng + Clone>(&self, draw: &RunDraw<R>, sensor: SensorModel) -> Result<BearingPrior> {
+    pub fn prior_for<R: Rng + Clone>(
+        &self,
+        draw: &RunDraw<R>,
+        sensor: SensorModel,
+    ) -> Result<BearingPrior> {
         match self.prior_mode {
-            PriorMode::Fixed { range_m, speed_mps } => Ok(self.prior.with_range_speed(range_m, speed_mps)),
+            PriorMode::Fixed { range_m, speed_mps } => {
+                Ok(self.prior.with_range_speed(range_m, speed_mps))
+            }
             PriorMode::Drawn(d) => {
                 let s0 = self.geometry.poses(sensor)[0].position;
                 let x0 = &draw.truth[0];
@@ -316,7 +337,12 @@ impl Engagement {
     }
 
     /// Runs and scores one filter x sensor-model pair.
-    pub fn evaluate<R: Rng + Clone>(&self, draw: &RunDraw<R>, kind: FilterKind, sensor: SensorModel) -> PairOutcome {
+    pub fn evaluate<R: Rng + Clone>(
+        &self,
+        draw: &RunDraw<R>,
+        kind: FilterKind,
+        sensor: SensorModel,
+    ) -> PairOutcome {
         let mut track = Vec::with_capacity(self.samples());
         let metrics = self.track(draw, kind, sensor, &mut track).and_then(|()| {
             metrics::evaluate_run(&track, &draw.truth, &self.loss).map_err(|error| FilterFailure {
@@ -341,9 +367,12 @@ impl Engagement {
         let s = self.geometry.truth[0].position;
         let p = Vector2::new(self.target0[0], self.target0[1]);
         let z = truth::true_bearing(&p, &s);
-        let prior = self
-            .prior
-            .with_range_speed((p - s).norm(), self.target0[2].hypot(self.target0[3]).max(f64::MIN_POSITIVE));
+        let prior = self.prior.with_range_speed(
+            (p - s).norm(),
+            self.target0[2]
+                .hypot(self.target0[3])
+                .max(f64::MIN_POSITIVE),
+        );
         let p0 = prior.initiate(z, &s)?;
         crate::tracking::spd_inverse(&p0.cov, "PCRLB: J0 = P0^-1")
     }
@@ -354,6 +383,12 @@ impl Engagement {
         let nominal = truth::nominal_trajectory(&self.truth_motion, &self.target0, &self.times);
         let sensors: Vec<Vector2<f64>> = self.geometry.truth.iter().map(|p| p.position).collect();
         let info = metrics::bearing_information_terms(&nominal, &sensors, self.bearing_sd)?;
-        metrics::pcrlb_recursion(&self.initial_information()?, &self.truth_motion, &self.times, &nominal, &info)
+        metrics::pcrlb_recursion(
+            &self.initial_information()?,
+            &self.truth_motion,
+            &self.times,
+            &nominal,
+            &info,
+        )
     }
 }

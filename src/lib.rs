@@ -29,6 +29,7 @@ pub mod engagement;
 pub mod error;
 pub mod metrics;
 pub mod quadrature;
+pub mod recorded;
 pub mod report;
 pub mod scenario;
 pub mod sensor;

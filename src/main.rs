@@ -36,6 +36,17 @@ enum Command {
     /// Print the steady-state table: tension, pitch and depth along the cable at constant
     /// tow speed, the array's depth and horizontal layback (metres, newtons, degrees).
     Steady(SteadyArgs),
+    /// Write one simulated run's noisy bearings (and the truth) as a CSV in `track`'s input
+    /// format: t_s, bearing_deg (nautical, true, in (-180, 180]), ship_x_m, ship_y_m, then
+    /// the truth true_x_m, true_y_m, true_vx_mps, true_vy_mps, true_sensor_x_m,
+    /// true_sensor_y_m (metres, m/s; x east, y north). Run S of seed K is the same run as
+    /// run S of `mc --seed K`.
+    Measure(MeasureArgs),
+    /// Run one tracker on recorded bearings (CSV t_s,bearing_deg[,ship_x_m,ship_y_m]
+    /// [,sensor_x_m,sensor_y_m]) and write one estimate per bearing: t_s, x_m, y_m, vx_mps,
+    /// vy_mps, sd_x_m, sd_y_m, range_m, bearing_deg, course_deg, speed_kn (metres, m/s,
+    /// nautical degrees, knots; range and bearing from the assumed sensor).
+    Track(TrackArgs),
     /// Compare two simulate-style CSVs (columns t_s, array_cg_x_m, array_cg_y_m, optionally
     /// array_heading_deg) at their common times: the largest and RMS distance between the
     /// array CGs (metres) and the largest heading difference (degrees).
@@ -79,6 +90,70 @@ struct PlotStudyArgs {
     /// Output SVG file (default: DIR/study.svg).
     #[arg(long, value_name = "FILE.svg")]
     out: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+struct MeasureArgs {
+    #[command(flatten)]
+    scenario: ScenarioArg,
+    /// Study seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Run index within the study (its random stream).
+    #[arg(long, default_value_t = 0)]
+    run: u64,
+    /// Also write the true sensor position as sensor_x_m,sensor_y_m (then `track` uses it).
+    #[arg(long)]
+    with_sensor: bool,
+    /// Output CSV file, or - for standard output.
+    #[arg(long, value_name = "FILE|-", default_value = "-")]
+    out: String,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum FilterArg {
+    /// Extended Kalman filter.
+    Ekf,
+    /// Unscented Kalman filter.
+    Ukf,
+    /// Cubature Kalman filter.
+    Ckf,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum SensorArg {
+    /// The sensor is at the ship.
+    Ship,
+    /// Wake-following: on the ship's past track one layback ago.
+    Wake,
+    /// The tracker's own cable model.
+    Cable,
+    /// The recorded sensor_x_m,sensor_y_m columns.
+    Recorded,
+}
+
+#[derive(Args, Debug)]
+struct TrackArgs {
+    /// Bearings CSV.
+    #[arg(long, value_name = "FILE")]
+    bearings: PathBuf,
+    #[command(flatten)]
+    scenario: ScenarioArg,
+    /// Filter.
+    #[arg(long, value_enum, default_value = "ekf")]
+    filter: FilterArg,
+    /// Where the sensor is (default: recorded when the file has sensor columns, else cable).
+    #[arg(long, value_enum)]
+    sensor: Option<SensorArg>,
+    /// Prior range mean, metres (default: the scenario's tracker.prior_range_m).
+    #[arg(long, value_name = "R", value_parser = positive_f64)]
+    prior_range_m: Option<f64>,
+    /// Prior speed mean, knots (default: the scenario's tracker.prior_speed_kn).
+    #[arg(long, value_name = "S", value_parser = positive_f64)]
+    prior_speed_kn: Option<f64>,
+    /// Output CSV file, or - for standard output.
+    #[arg(long, value_name = "FILE|-", default_value = "-")]
+    out: String,
 }
 
 #[derive(Args, Debug)]
@@ -309,6 +384,46 @@ fn steady(a: &SteadyArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn measure(a: &MeasureArgs) -> anyhow::Result<()> {
+    let sc = load_scenario(&a.scenario)?;
+    let e = towed_tma::engagement::Engagement::from_scenario(&sc)?;
+    let mut rng = towed_tma::engagement::run_rng(a.seed, a.run);
+    let draw = e.draw(&mut rng)?;
+    write_output(
+        &a.out,
+        &towed_tma::recorded::measure_csv(&e, &draw, a.with_sensor),
+    )?;
+    Ok(())
+}
+
+fn track(a: &TrackArgs) -> anyhow::Result<()> {
+    use towed_tma::engagement::FilterKind;
+    use towed_tma::recorded::{self, PriorPins, RecordedBearings, SensorChoice};
+    use towed_tma::sensor::SensorModel;
+    let sc = load_scenario(&a.scenario)?;
+    let input = RecordedBearings::from_path(&a.bearings)?;
+    let sensor = match a.sensor {
+        Some(SensorArg::Ship) => SensorChoice::Model(SensorModel::Ship),
+        Some(SensorArg::Wake) => SensorChoice::Model(SensorModel::Wake),
+        Some(SensorArg::Cable) => SensorChoice::Model(SensorModel::Cable),
+        Some(SensorArg::Recorded) => SensorChoice::Recorded,
+        None if input.sensor.is_some() => SensorChoice::Recorded,
+        None => SensorChoice::Model(SensorModel::Cable),
+    };
+    let filter = match a.filter {
+        FilterArg::Ekf => FilterKind::Ekf,
+        FilterArg::Ukf => FilterKind::Ukf,
+        FilterArg::Ckf => FilterKind::Ckf,
+    };
+    let pins = PriorPins {
+        range_m: a.prior_range_m,
+        speed_kn: a.prior_speed_kn,
+    };
+    let t = recorded::track_recorded(&sc, &input, filter, sensor, pins)?;
+    write_output(&a.out, &recorded::track_csv(&t))?;
+    Ok(())
+}
+
 fn compare(a: &CompareArgs) -> anyhow::Result<()> {
     let ca = report::ArrayPath::from_csv_path(&a.a)?;
     let cb = report::ArrayPath::from_csv_path(&a.b)?;
@@ -359,6 +474,8 @@ fn main() -> ExitCode {
         Command::Simulate(a) => simulate(a),
         Command::Steady(a) => steady(a),
         Command::Compare(a) => compare(a),
+        Command::Measure(a) => measure(a),
+        Command::Track(a) => track(a),
         Command::Plot(c) => plot(c),
     };
     match result {

@@ -92,7 +92,7 @@ pub fn math_rad_to_nautical_deg(math_rad: f64) -> f64 {
     wrap_deg_360(rad_to_deg(FRAC_PI_2 - math_rad))
 }
 
-/// Nautical angle in degrees to a nautical bearing in degrees wrapped to (-180, 180], the
+/// Mathematical angle in radians to a nautical bearing in degrees wrapped to (-180, 180], the
 /// form bearings take in measurement files.
 #[inline]
 pub fn math_rad_to_nautical_deg_180(math_rad: f64) -> f64 {

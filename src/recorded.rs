@@ -1,0 +1,279 @@
+//! Tracking recorded bearings, the way an analyst uses a TMA tool (`towed-tma track`), and
+//! writing one simulated run's bearings in the same format (`towed-tma measure`).
+//!
+//! Input CSV: `t_s,bearing_deg` (nautical true bearing, degrees in [-360, 360]), optionally
+//! `ship_x_m,ship_y_m` (a recorded navigation track; otherwise the scenario's ship) and
+//! optionally `sensor_x_m,sensor_y_m` (a measured array position, which then is the sensor
+//! position: [`SensorChoice::Recorded`]).
+
+use nalgebra::Vector2;
+
+use crate::csvio::{NumericTable, fmt_f64};
+use crate::engagement::{Engagement, FilterKind, RunDraw};
+use crate::error::{Error, Result};
+use crate::scenario::Scenario;
+use crate::sensor::{SensorModel, model_poses};
+use crate::ship::{NavTrack, Trajectory};
+use crate::tracking::{BearingModel, TrackPoint};
+use crate::units;
+
+/// A recorded bearing sequence.
+#[derive(Debug, Clone)]
+pub struct RecordedBearings {
+    /// File name, for messages.
+    pub name: String,
+    /// Times, s (strictly increasing).
+    pub t: Vec<f64>,
+    /// Bearings, mathematical radians.
+    pub bearing: Vec<f64>,
+    /// Recorded ship positions, when given.
+    pub ship: Option<Vec<Vector2<f64>>>,
+    /// Recorded sensor positions, when given.
+    pub sensor: Option<Vec<Vector2<f64>>>,
+}
+
+impl RecordedBearings {
+    /// Parses CSV text; every error names the file, the line and the column.
+    pub fn parse(text: &str, name: &str) -> Result<RecordedBearings> {
+        let t = NumericTable::parse(
+            text,
+            name,
+            &["t_s", "bearing_deg"],
+            &["ship_x_m", "ship_y_m", "sensor_x_m", "sensor_y_m"],
+        )?;
+        for (a, b) in [("ship_x_m", "ship_y_m"), ("sensor_x_m", "sensor_y_m")] {
+            if t.has(a) != t.has(b) {
+                let (have, missing) = if t.has(a) { (a, b) } else { (b, a) };
+                return Err(Error::csv(
+                    name,
+                    1,
+                    "header",
+                    format!("column '{have}' needs its partner '{missing}'"),
+                ));
+            }
+        }
+        t.check_increasing("t_s")?;
+        t.check_range("bearing_deg", -360.0, 360.0, "degrees")?;
+        let pair = |a: &str, b: &str| {
+            t.has(a).then(|| {
+                (0..t.rows())
+                    .map(|r| Vector2::new(t.get(r, a), t.get(r, b)))
+                    .collect::<Vec<_>>()
+            })
+        };
+        Ok(RecordedBearings {
+            name: name.to_string(),
+            t: t.column("t_s").to_vec(),
+            bearing: t
+                .column("bearing_deg")
+                .iter()
+                .map(|&d| units::nautical_deg_to_math_rad(d))
+                .collect(),
+            ship: pair("ship_x_m", "ship_y_m"),
+            sensor: pair("sensor_x_m", "sensor_y_m"),
+        })
+    }
+
+    /// Reads a file.
+    pub fn from_path(path: &std::path::Path) -> Result<RecordedBearings> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, &e))?;
+        RecordedBearings::parse(&text, &path.display().to_string())
+    }
+}
+
+/// Where `track` puts the sensor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SensorChoice {
+    /// A sensor-position model (ship, wake, cable) along the ship's track.
+    Model(SensorModel),
+    /// The recorded `sensor_x_m,sensor_y_m` columns.
+    Recorded,
+}
+
+/// The prior means `track` starts from (the scenario's unless pinned).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PriorPins {
+    /// Range, m.
+    pub range_m: Option<f64>,
+    /// Speed, knots.
+    pub speed_kn: Option<f64>,
+}
+
+/// The result of [`track_recorded`]: one estimate per bearing and the sensor positions used.
+#[derive(Debug, Clone)]
+pub struct RecordedTrack {
+    /// Estimates; the first from the first bearing.
+    pub points: Vec<TrackPoint<1>>,
+    /// The sensor position assumed for each bearing.
+    pub sensors: Vec<Vector2<f64>>,
+}
+
+/// Runs one tracker on recorded bearings.
+pub fn track_recorded(
+    sc: &Scenario,
+    input: &RecordedBearings,
+    filter: FilterKind,
+    sensor: SensorChoice,
+    pins: PriorPins,
+) -> Result<RecordedTrack> {
+    let sensors: Vec<Vector2<f64>> = match sensor {
+        SensorChoice::Recorded => input.sensor.clone().ok_or_else(|| {
+            Error::csv(
+                &input.name,
+                1,
+                "header",
+                "--sensor recorded needs the columns sensor_x_m,sensor_y_m",
+            )
+        })?,
+        SensorChoice::Model(SensorModel::Ship) if input.ship.is_some() => {
+            input.ship.clone().expect("checked")
+        }
+        SensorChoice::Model(model) => {
+            let ship: Box<dyn Trajectory> = match &input.ship {
+                Some(pos) => {
+                    let fixes: Vec<(f64, f64, f64)> = input
+                        .t
+                        .iter()
+                        .zip(pos)
+                        .map(|(&t, p)| (t, p.x, p.y))
+                        .collect();
+                    Box::new(
+                        NavTrack::new(&fixes, sc.ship.track_sigma_m)
+                            .map_err(|e| Error::invalid(&input.name, e.field, e.message))?,
+                    )
+                }
+                None => sc.trajectory()?,
+            };
+            let mount = sc
+                .sensor_spec()
+                .map(|s| s.mount)
+                .unwrap_or(crate::scenario::SensorMount::Towed);
+            model_poses(
+                model,
+                mount,
+                &sc.tracker_chain_model(),
+                ship.as_ref(),
+                &input.t,
+                &sc.integrator_settings(),
+            )?
+            .iter()
+            .map(|p| p.position)
+            .collect()
+        }
+    };
+    let sd = units::deg_to_rad(sc.sensor_spec()?.bearing_sigma_deg);
+    let bearings = input
+        .t
+        .iter()
+        .zip(&input.bearing)
+        .zip(&sensors)
+        .map(|((&t, &z), s)| Ok(BearingModel::new(*s, sd)?.measurement(t, z)))
+        .collect::<Result<Vec<_>>>()?;
+    let tr = &sc.tracker;
+    let range = pins.range_m.unwrap_or(tr.prior_range_m);
+    let speed = units::knots_to_mps(pins.speed_kn.unwrap_or(tr.prior_speed_kn));
+    let engagement_prior = crate::tracking::BearingPrior {
+        range_m: range,
+        range_sd_m: tr.prior_range_sigma_m,
+        speed_mps: speed,
+        speed_sd_mps: units::knots_to_mps(tr.prior_speed_sigma_kn),
+        course_sd_rad: units::deg_to_rad(tr.prior_course_sigma_deg),
+        bearing_sd_rad: sd,
+    };
+    let filters = crate::engagement::Filters::from_scenario(sc)?;
+    let motion = crate::tracking::NearlyConstantVelocity::new(tr.process_noise_m2_s3)?;
+    let mut points = Vec::with_capacity(bearings.len());
+    filters
+        .run_into(filter, &motion, &engagement_prior, &bearings, &mut points)
+        .map_err(Error::from)?;
+    Ok(RecordedTrack { points, sensors })
+}
+
+/// The contract columns of `track`'s output, then extras.
+pub const TRACK_COLUMNS: [&str; 11] = [
+    "t_s",
+    "x_m",
+    "y_m",
+    "vx_mps",
+    "vy_mps",
+    "sd_x_m",
+    "sd_y_m",
+    "range_m",
+    "bearing_deg",
+    "course_deg",
+    "speed_kn",
+];
+
+/// Renders a track as CSV: the contract columns (target estimate, metres and m/s, x east,
+/// y north; range and nautical bearing from the assumed sensor; nautical course and speed in
+/// knots of the estimated velocity), then `sd_vx_mps,sd_vy_mps,sensor_x_m,sensor_y_m,nis`.
+pub fn track_csv(track: &RecordedTrack) -> String {
+    let mut out = TRACK_COLUMNS.join(",");
+    out.push_str(",sd_vx_mps,sd_vy_mps,sensor_x_m,sensor_y_m,nis\n");
+    for (p, s) in track.points.iter().zip(&track.sensors) {
+        let m = &p.state.mean;
+        let c = &p.state.cov;
+        let d = Vector2::new(m[0], m[1]) - s;
+        let vals = [
+            p.t_s,
+            m[0],
+            m[1],
+            m[2],
+            m[3],
+            c[(0, 0)].sqrt(),
+            c[(1, 1)].sqrt(),
+            d.norm(),
+            units::math_rad_to_nautical_deg(d.y.atan2(d.x)),
+            units::math_rad_to_nautical_deg(m[3].atan2(m[2])),
+            units::mps_to_knots(m[2].hypot(m[3])),
+            c[(2, 2)].sqrt(),
+            c[(3, 3)].sqrt(),
+            s.x,
+            s.y,
+        ];
+        let mut row: Vec<String> = vals.iter().map(|v| fmt_f64(*v)).collect();
+        row.push(p.innovation.map_or(String::new(), |i| fmt_f64(i.nis)));
+        out.push_str(&row.join(","));
+        out.push('\n');
+    }
+    out
+}
+
+/// One run's bearings (and the truth) in `track`'s input format: `t_s,bearing_deg,ship_x_m,
+/// ship_y_m`, then the truth `true_x_m,true_y_m,true_vx_mps,true_vy_mps,true_sensor_x_m,
+/// true_sensor_y_m`, and with `with_sensor` the true sensor position again as
+/// `sensor_x_m,sensor_y_m` (which `track` then uses by default).
+pub fn measure_csv<R>(e: &Engagement, draw: &RunDraw<R>, with_sensor: bool) -> String {
+    let mut out = String::from(
+        "t_s,bearing_deg,ship_x_m,ship_y_m,true_x_m,true_y_m,true_vx_mps,true_vy_mps,\
+         true_sensor_x_m,true_sensor_y_m",
+    );
+    if with_sensor {
+        out.push_str(",sensor_x_m,sensor_y_m");
+    }
+    out.push('\n');
+    let ship = e.geometry.poses(SensorModel::Ship);
+    for (k, sp) in ship.iter().enumerate() {
+        let x = &draw.truth[k];
+        let s = e.geometry.truth[k].position;
+        let mut vals = vec![
+            e.times[k],
+            units::math_rad_to_nautical_deg_180(draw.bearings[k]),
+            sp.position.x,
+            sp.position.y,
+            x[0],
+            x[1],
+            x[2],
+            x[3],
+            s.x,
+            s.y,
+        ];
+        if with_sensor {
+            vals.extend([s.x, s.y]);
+        }
+        let row: Vec<String> = vals.iter().map(|v| fmt_f64(*v)).collect();
+        out.push_str(&row.join(","));
+        out.push('\n');
+    }
+    out
+}
