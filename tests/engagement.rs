@@ -112,9 +112,9 @@ fn pcrlb_is_computed_at_the_array() {
     let sd = units::deg_to_rad(1.5);
     let mut j = towed.initial_information().unwrap();
     let mut x = towed.target0;
-    for k in 1..towed.times.len() {
+    for (k, (pose, bound)) in towed.geometry.truth.iter().zip(&bt).enumerate().skip(1) {
         x = f * x;
-        let s = towed.geometry.truth[k].position;
+        let s = pose.position;
         let (dx, dy) = (x[0] - s.x, x[1] - s.y);
         let r2 = dx * dx + dy * dy;
         let g = nalgebra::Vector4::new(-dy / r2, dx / r2, 0.0, 0.0);
