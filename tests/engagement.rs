@@ -123,9 +123,9 @@ fn pcrlb_is_computed_at_the_array() {
         let jinv = j.try_inverse().unwrap();
         let b = (jinv[(0, 0)] + jinv[(1, 1)]).sqrt();
         assert!(
-            (b - bt[k].pos_m).abs() < 1e-6 * b,
+            (b - bound.pos_m).abs() < 1e-6 * b,
             "k = {k}: {b} vs {}",
-            bt[k].pos_m
+            bound.pos_m
         );
     }
 }
