@@ -28,6 +28,7 @@ pub mod csvio;
 pub mod engagement;
 pub mod error;
 pub mod metrics;
+pub mod montecarlo;
 pub mod quadrature;
 pub mod recorded;
 pub mod report;

@@ -47,6 +47,14 @@ enum Command {
     /// vy_mps, sd_x_m, sd_y_m, range_m, bearing_deg, course_deg, speed_kn (metres, m/s,
     /// nautical degrees, knots; range and bearing from the assumed sensor).
     Track(TrackArgs),
+    /// Run a Monte Carlo study: every filter x sensor-model pair on the same draws of each
+    /// run; prints the RMSE table and writes per_step.csv, summary.csv and study.toml into
+    /// DIR. Positions in metres, times in seconds. Bit-identical for any --threads and any
+    /// --shard split (merge the shards with `towed-tma merge`).
+    Mc(McArgs),
+    /// Merge the output directories of shards of one study into what the unsharded study
+    /// gives.
+    Merge(MergeArgs),
     /// Compare two simulate-style CSVs (columns t_s, array_cg_x_m, array_cg_y_m, optionally
     /// array_heading_deg) at their common times: the largest and RMS distance between the
     /// array CGs (metres) and the largest heading difference (degrees).
@@ -154,6 +162,46 @@ struct TrackArgs {
     /// Output CSV file, or - for standard output.
     #[arg(long, value_name = "FILE|-", default_value = "-")]
     out: String,
+}
+
+#[derive(Args, Debug)]
+struct McArgs {
+    #[command(flatten)]
+    scenario: ScenarioArg,
+    /// Number of runs of the whole study (>= 1).
+    #[arg(long, default_value_t = 1000)]
+    runs: u64,
+    /// Study seed: run i draws from ChaCha8 keyed by the seed, stream i.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Filters, comma-separated (ekf, ukf, ckf).
+    #[arg(long, default_value = "ekf,ukf")]
+    filters: String,
+    /// Sensor-position models, comma-separated (ship, wake, cable).
+    #[arg(long, default_value = "ship,wake,cable")]
+    sensors: String,
+    /// Worker threads (default: all cores); results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Run only shard I of K (1-based): runs floor((I-1)N/K) .. floor(IN/K).
+    #[arg(long, value_name = "I/K")]
+    shard: Option<String>,
+    /// Output directory.
+    #[arg(long, value_name = "DIR", default_value = "mc-out")]
+    out: PathBuf,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(Args, Debug)]
+struct MergeArgs {
+    /// Study directories (shards) to merge.
+    #[arg(required = true, value_name = "DIR")]
+    dirs: Vec<PathBuf>,
+    /// Output directory.
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
 }
 
 #[derive(Args, Debug)]
@@ -424,6 +472,77 @@ fn track(a: &TrackArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn parse_shard(s: &str) -> towed_tma::Result<(u64, u64)> {
+    let bad = || {
+        towed_tma::Error::invalid(
+            "command line",
+            "--shard",
+            format!("'{s}' is not I/K with integers 1 <= I <= K"),
+        )
+    };
+    let (i, k) = s.split_once('/').ok_or_else(bad)?;
+    let i: u64 = i.trim().parse().map_err(|_| bad())?;
+    let k: u64 = k.trim().parse().map_err(|_| bad())?;
+    Ok((i, k))
+}
+
+fn mc(a: &McArgs) -> anyhow::Result<()> {
+    use std::io::IsTerminal;
+    use towed_tma::montecarlo::{self, StudyReport, StudySpec};
+    // Validate every flag before touching any file.
+    let filters = towed_tma::engagement::parse_filters(&a.filters, "--filters")?;
+    let sensors = towed_tma::sensor::parse_models(&a.sensors, "--sensors")?;
+    if a.runs == 0 {
+        return Err(Error::invalid("command line", "--runs", "must be at least 1").into());
+    }
+    if a.threads == Some(0) {
+        return Err(Error::invalid("command line", "--threads", "must be at least 1").into());
+    }
+    let runs = match &a.shard {
+        Some(s) => {
+            let (i, k) = parse_shard(s)?;
+            montecarlo::shard_range(a.runs, i, k)?
+        }
+        None => 0..a.runs,
+    };
+    let sc = load_scenario(&a.scenario)?;
+    let engagement = towed_tma::engagement::Engagement::from_scenario(&sc)?;
+    montecarlo::prepare_out_dir(&a.out)?;
+    let spec = StudySpec {
+        seed: a.seed,
+        runs: runs.clone(),
+        filters,
+        sensors,
+    };
+    let n = runs.end - runs.start;
+    let bar = if a.quiet || !std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::hidden()
+    } else {
+        let b = indicatif::ProgressBar::new(n);
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {elapsed} elapsed, {eta} left")
+                .expect("valid template"),
+        );
+        b
+    };
+    let accum = montecarlo::run_study(&engagement, &spec, a.threads.unwrap_or(0), &|d| bar.set_position(d))?;
+    bar.finish_and_clear();
+    let report = StudyReport::new(&engagement, &sc, &spec, accum)?;
+    montecarlo::write_study(&a.out, &report)?;
+    print!("{}", montecarlo::summary_table(&report));
+    eprintln!("mc: wrote {}", a.out.display());
+    Ok(())
+}
+
+fn merge(a: &MergeArgs) -> anyhow::Result<()> {
+    use towed_tma::montecarlo;
+    let (report, _) = montecarlo::merge_dirs(&a.dirs)?;
+    montecarlo::write_study(&a.out, &report)?;
+    print!("{}", montecarlo::summary_table(&report));
+    eprintln!("merge: wrote {}", a.out.display());
+    Ok(())
+}
+
 fn compare(a: &CompareArgs) -> anyhow::Result<()> {
     let ca = report::ArrayPath::from_csv_path(&a.a)?;
     let cb = report::ArrayPath::from_csv_path(&a.b)?;
@@ -476,6 +595,8 @@ fn main() -> ExitCode {
         Command::Compare(a) => compare(a),
         Command::Measure(a) => measure(a),
         Command::Track(a) => track(a),
+        Command::Mc(a) => mc(a),
+        Command::Merge(a) => merge(a),
         Command::Plot(c) => plot(c),
     };
     match result {
