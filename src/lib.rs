@@ -31,6 +31,7 @@ pub mod metrics;
 pub mod montecarlo;
 pub mod quadrature;
 pub mod recorded;
+pub mod regression;
 pub mod report;
 pub mod scenario;
 pub mod sensor;

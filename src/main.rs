@@ -520,12 +520,16 @@ fn mc(a: &McArgs) -> anyhow::Result<()> {
     } else {
         let b = indicatif::ProgressBar::new(n);
         b.set_style(
-            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {elapsed} elapsed, {eta} left")
-                .expect("valid template"),
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} runs, {elapsed} elapsed, {eta} left",
+            )
+            .expect("valid template"),
         );
         b
     };
-    let accum = montecarlo::run_study(&engagement, &spec, a.threads.unwrap_or(0), &|d| bar.set_position(d))?;
+    let accum = montecarlo::run_study(&engagement, &spec, a.threads.unwrap_or(0), &|d| {
+        bar.set_position(d)
+    })?;
     bar.finish_and_clear();
     let report = StudyReport::new(&engagement, &sc, &spec, accum)?;
     montecarlo::write_study(&a.out, &report)?;

@@ -85,7 +85,9 @@ mod tests {
 
     #[test]
     fn sums_are_order_independent_and_exact() {
-        let vals: Vec<f64> = (0..1000).map(|i| ((i as f64) * 0.731).sin() * 1e3 + 1e-7).collect();
+        let vals: Vec<f64> = (0..1000)
+            .map(|i| ((i as f64) * 0.731).sin() * 1e3 + 1e-7)
+            .collect();
         let mut a = ErrSum::ZERO;
         for v in &vals {
             assert!(a.add(*v));

@@ -28,11 +28,12 @@ use rayon::prelude::*;
 
 pub use self::accum::{ErrSum, FixedSum, InfoSum};
 pub use self::output::{
-    merge_dirs, prepare_out_dir, read_study, summary_table, write_study, PairSummary, StepRow, StudyFile, StudyReport,
-    PER_STEP_COLUMNS, SUMMARY_COLUMNS,
+    PER_STEP_COLUMNS, PairSummary, PairedComparison, SUMMARY_COLUMNS, StepRow, StudyFile,
+    StudyReport, mcnemar_one_sided, merge_dirs, prepare_out_dir, read_study, summary_table,
+    write_study,
 };
 
-use crate::engagement::{run_rng, Engagement, FilterKind};
+use crate::engagement::{Engagement, FilterKind, run_rng};
 use crate::error::{Error, Result};
 use crate::sensor::SensorModel;
 use crate::tracking::StateMatrix;
@@ -112,13 +113,17 @@ pub struct PairAccum {
     pub steps: Vec<StepAccum>,
 }
 
-/// Paired sums between two pairs.
+/// Paired sums between two pairs A and B.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct PairedAccum {
     /// Sum of `d = e_A^2 - e_B^2` (capped final errors), m^2.
     pub d: ErrSum,
     /// Sum of `d^2`, m^4.
     pub d2: ErrSum,
+    /// Runs where A lost track and B kept it (the discordant pairs of McNemar's test).
+    pub a_only_lost: u64,
+    /// Runs where B lost track and A kept it.
+    pub b_only_lost: u64,
 }
 
 /// The exact sufficient statistics of (a shard of) a study.
@@ -191,6 +196,8 @@ impl StudyAccum {
         for (a, b) in self.paired.iter_mut().zip(&o.paired) {
             a.d.merge(&b.d);
             a.d2.merge(&b.d2);
+            a.a_only_lost += b.a_only_lost;
+            a.b_only_lost += b.b_only_lost;
         }
     }
 
@@ -270,6 +277,7 @@ fn run_one(e: &Engagement, spec: &StudySpec, run: u64) -> Result<(Vec<RunPair>, 
 fn fold(acc: &mut StudyAccum, pairs: Vec<RunPair>, info: &[StateMatrix]) {
     acc.runs += 1;
     let capped: Vec<f64> = pairs.iter().map(|p| p.capped).collect();
+    let mut lost = Vec::with_capacity(pairs.len());
     for (pa, rp) in acc.pairs.iter_mut().zip(pairs) {
         pa.runs += 1;
         let representable = rp.kept.as_ref().is_some_and(|k| {
@@ -278,6 +286,7 @@ fn fold(acc: &mut StudyAccum, pairs: Vec<RunPair>, info: &[StateMatrix]) {
                     && v.iter().all(|x| ErrSum::quantize(x * x).is_some())
             })
         });
+        lost.push(!representable);
         match rp.kept {
             Some(k) if representable => {
                 for (st, v) in pa.steps.iter_mut().zip(&k) {
@@ -302,8 +311,11 @@ fn fold(acc: &mut StudyAccum, pairs: Vec<RunPair>, info: &[StateMatrix]) {
     for a in 0..n {
         for b in a + 1..n {
             let d = capped[a] * capped[a] - capped[b] * capped[b];
-            acc.paired[idx].d.add(d);
-            acc.paired[idx].d2.add(d * d);
+            let p = &mut acc.paired[idx];
+            p.d.add(d);
+            p.d2.add(d * d);
+            p.a_only_lost += u64::from(lost[a] && !lost[b]);
+            p.b_only_lost += u64::from(lost[b] && !lost[a]);
             idx += 1;
         }
     }
@@ -323,7 +335,11 @@ pub fn run_study(
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<StudyAccum> {
     if spec.runs.is_empty() {
-        return Err(Error::invalid("study", "runs", "a study needs at least one run"));
+        return Err(Error::invalid(
+            "study",
+            "runs",
+            "a study needs at least one run",
+        ));
     }
     let npairs = spec.pairs().len();
     let samples = e.samples();

@@ -128,10 +128,22 @@ fn opt(v: Option<f64>) -> String {
 
 impl StudyReport {
     /// Derives the report from the sums (RMSE, bounds, consistency).
-    pub fn new(e: &Engagement, scenario: &Scenario, spec: &StudySpec, accum: StudyAccum) -> Result<StudyReport> {
+    pub fn new(
+        e: &Engagement,
+        scenario: &Scenario,
+        spec: &StudySpec,
+        accum: StudyAccum,
+    ) -> Result<StudyReport> {
         let mean_info = accum.mean_information();
-        let nominal = crate::tracking::truth::nominal_trajectory(&e.truth_motion, &e.target0, &e.times);
-        let bound = metrics::pcrlb_recursion(&e.initial_information()?, &e.truth_motion, &e.times, &nominal, &mean_info)?;
+        let nominal =
+            crate::tracking::truth::nominal_trajectory(&e.truth_motion, &e.target0, &e.times);
+        let bound = metrics::pcrlb_recursion(
+            &e.initial_information()?,
+            &e.truth_motion,
+            &e.times,
+            &nominal,
+            &mean_info,
+        )?;
         let samples = e.times.len();
         let pairs = spec
             .pairs()
@@ -268,27 +280,75 @@ impl StudyReport {
         o
     }
 
-    /// The paired comparison of pairs `a` and `b` (indices into `pairs`): mean of
-    /// `d = e_a^2 - e_b^2` over all runs (capped final errors), its standard error, and the
-    /// one-sided p-value of "a is no better than b" under a normal approximation (valid for
-    /// the hundreds of runs of a study; Student's t would differ in the third decimal).
-    pub fn paired(&self, a: usize, b: usize) -> Option<(f64, f64, f64)> {
-        let (lo, hi, sign) = if a < b { (a, b, 1.0) } else { (b, a, -1.0) };
-        if lo == hi || hi >= self.pairs.len() {
+    /// The paired comparison of pairs `a` and `b` (indices into `pairs`) over all runs:
+    /// see [`PairedComparison`].
+    pub fn paired(&self, a: usize, b: usize) -> Option<PairedComparison> {
+        let (lo, hi, swap) = if a < b { (a, b, false) } else { (b, a, true) };
+        if lo == hi || hi >= self.pairs.len() || self.accum.runs < 2 {
             return None;
         }
         let pa = &self.accum.paired[self.accum.paired_index(lo, hi)];
         let n = self.accum.runs as f64;
-        if n < 2.0 {
-            return None;
-        }
+        let sign = if swap { -1.0 } else { 1.0 };
         let mean = sign * pa.d.value() / n;
         let var = ((pa.d2.value() - n * mean * mean) / (n - 1.0)).max(0.0);
         let se = (var / n).sqrt();
         let z = if se > 0.0 { mean / se } else { 0.0 };
-        // P(Z <= z) for "a better": small when mean < 0 is significant.
-        let p = 0.5 * statrs_erfc(-z / std::f64::consts::SQRT_2);
-        Some((mean, se, p))
+        let (a_only, b_only) = if swap {
+            (pa.b_only_lost, pa.a_only_lost)
+        } else {
+            (pa.a_only_lost, pa.b_only_lost)
+        };
+        Some(PairedComparison {
+            runs: self.accum.runs,
+            mean_d_m2: mean,
+            se_d_m2: se,
+            p_error: 0.5 * statrs_erfc(-z / std::f64::consts::SQRT_2),
+            a_only_lost: a_only,
+            b_only_lost: b_only,
+            p_loss: mcnemar_one_sided(a_only, b_only),
+        })
+    }
+}
+
+/// A paired comparison of configuration A against B on the same runs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PairedComparison {
+    /// Runs compared.
+    pub runs: u64,
+    /// Mean over runs of `d = e_A^2 - e_B^2`, with `e` the final position error capped at
+    /// the track-loss threshold (lost or failed tracks count as the threshold), m^2.
+    pub mean_d_m2: f64,
+    /// Its standard error, m^2.
+    pub se_d_m2: f64,
+    /// One-sided p-value of "A is no better than B" in squared error (normal approximation
+    /// to the paired t-test: hundreds of runs), small when A is better.
+    pub p_error: f64,
+    /// Runs where only A lost track.
+    pub a_only_lost: u64,
+    /// Runs where only B lost track.
+    pub b_only_lost: u64,
+    /// One-sided exact McNemar p-value of "A loses no fewer tracks than B":
+    /// `P(X <= a_only)` with `X ~ Bin(a_only + b_only, 1/2)`.
+    pub p_loss: f64,
+}
+
+/// `P(X <= a)` for `X ~ Bin(a + b, 1/2)`: McNemar's exact test, one-sided.
+pub fn mcnemar_one_sided(a: u64, b: u64) -> f64 {
+    use statrs::distribution::{Binomial, DiscreteCDF};
+    let n = a + b;
+    if n == 0 {
+        return 1.0;
+    }
+    Binomial::new(0.5, n).map_or(1.0, |d| d.cdf(a))
+}
+
+impl StudyReport {
+    /// Index of a pair by names.
+    pub fn pair_index(&self, filter: FilterKind, sensor: SensorModel) -> Option<usize> {
+        self.pairs
+            .iter()
+            .position(|p| p.filter == filter && p.sensor == sensor)
     }
 }
 
@@ -312,7 +372,15 @@ pub fn summary_table(r: &StudyReport) -> String {
     let _ = writeln!(
         o,
         "{:<6} {:<6} {:>7} {:>7} {:>12} {:>11} {:>12} {:>11} {:>25}",
-        "filter", "sensor", "runs", "loss %", "final RMSE", "mean RMSE", "final PCRLB", "RMSE/PCRLB", "ANEES [95% interval]"
+        "filter",
+        "sensor",
+        "runs",
+        "loss %",
+        "final RMSE",
+        "mean RMSE",
+        "final PCRLB",
+        "RMSE/PCRLB",
+        "ANEES [95% interval]"
     );
     for p in &r.pairs {
         let f = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.1} m"));
@@ -326,14 +394,54 @@ pub fn summary_table(r: &StudyReport) -> String {
             f(p.final_rmse_pos_m),
             f(p.mean_rmse_pos_m),
             p.final_pcrlb_pos_m,
-            p.final_rmse_pos_m
-                .map_or("-".to_string(), |x| format!("{:.2}", x / p.final_pcrlb_pos_m)),
+            p.final_rmse_pos_m.map_or("-".to_string(), |x| format!(
+                "{:.2}",
+                x / p.final_pcrlb_pos_m
+            )),
             match (p.anees, p.anees_interval) {
                 (Some(a), Some((lo, hi))) => format!("{a:.2} [{lo:.3}, {hi:.3}]"),
                 (Some(a), None) => format!("{a:.2}"),
                 _ => "-".to_string(),
             }
         );
+    }
+    // Paired comparisons of the sensor models, per filter, on the same runs.
+    let mut lines = Vec::new();
+    for &f in &r.spec.filters {
+        for (i, &sa) in r.spec.sensors.iter().enumerate() {
+            for &sb in &r.spec.sensors[..i] {
+                let (Some(ia), Some(ib)) = (r.pair_index(f, sa), r.pair_index(f, sb)) else {
+                    continue;
+                };
+                if let Some(c) = r.paired(ia, ib) {
+                    lines.push(format!(
+                        "  {}: {} vs {}: mean(e^2 - e^2) = {:.0} m^2 +/- {:.0} (p = {:.1e}); lost \
+                         only by {}: {}, only by {}: {} (McNemar p = {:.1e})",
+                        f.name(),
+                        sa.name(),
+                        sb.name(),
+                        c.mean_d_m2,
+                        c.se_d_m2,
+                        c.p_error,
+                        sa.name(),
+                        c.a_only_lost,
+                        sb.name(),
+                        c.b_only_lost,
+                        c.p_loss
+                    ));
+                }
+            }
+        }
+    }
+    if !lines.is_empty() {
+        let _ = writeln!(
+            o,
+            "Paired on the same runs (final errors capped at the loss threshold; one-sided p of \
+             'the first is no better'):"
+        );
+        for l in lines {
+            let _ = writeln!(o, "{l}");
+        }
     }
     o
 }
@@ -370,7 +478,7 @@ pub struct SumsFile {
     pub pairs: Vec<PairFile>,
     /// Per sample, the 10 information entries.
     pub info: Vec<Vec<String>>,
-    /// Paired sums `[d, d^2]`.
+    /// Paired sums `[d, d^2, a_only_lost, b_only_lost]`.
     pub paired: Vec<Vec<String>>,
 }
 
@@ -398,8 +506,18 @@ impl StudyFile {
             seed: r.spec.seed,
             run_start: r.spec.runs.start,
             run_end: r.spec.runs.end,
-            filters: r.spec.filters.iter().map(|f| f.name().to_string()).collect(),
-            sensors: r.spec.sensors.iter().map(|s| s.name().to_string()).collect(),
+            filters: r
+                .spec
+                .filters
+                .iter()
+                .map(|f| f.name().to_string())
+                .collect(),
+            sensors: r
+                .spec
+                .sensors
+                .iter()
+                .map(|s| s.name().to_string())
+                .collect(),
             sums: SumsFile {
                 runs: a.runs,
                 pairs: a
@@ -422,8 +540,23 @@ impl StudyFile {
                             .collect(),
                     })
                     .collect(),
-                info: a.info.iter().map(|e| e.iter().map(ToString::to_string).collect()).collect(),
-                paired: a.paired.iter().map(|p| vec![p.d.to_string(), p.d2.to_string()]).collect(),
+                info: a
+                    .info
+                    .iter()
+                    .map(|e| e.iter().map(ToString::to_string).collect())
+                    .collect(),
+                paired: a
+                    .paired
+                    .iter()
+                    .map(|p| {
+                        vec![
+                            p.d.to_string(),
+                            p.d2.to_string(),
+                            p.a_only_lost.to_string(),
+                            p.b_only_lost.to_string(),
+                        ]
+                    })
+                    .collect(),
             },
             scenario: r.scenario.clone(),
         }
@@ -433,12 +566,18 @@ impl StudyFile {
         let filters = self
             .filters
             .iter()
-            .map(|f| FilterKind::from_name(f).ok_or_else(|| Error::invalid(name, "filters", format!("unknown filter '{f}'"))))
+            .map(|f| {
+                FilterKind::from_name(f)
+                    .ok_or_else(|| Error::invalid(name, "filters", format!("unknown filter '{f}'")))
+            })
             .collect::<Result<Vec<_>>>()?;
         let sensors = self
             .sensors
             .iter()
-            .map(|s| SensorModel::from_name(s).ok_or_else(|| Error::invalid(name, "sensors", format!("unknown sensor '{s}'"))))
+            .map(|s| {
+                SensorModel::from_name(s)
+                    .ok_or_else(|| Error::invalid(name, "sensors", format!("unknown sensor '{s}'")))
+            })
             .collect::<Result<Vec<_>>>()?;
         if self.run_end <= self.run_start {
             return Err(Error::invalid(name, "run_end", "must exceed run_start"));
@@ -452,11 +591,20 @@ impl StudyFile {
     }
 
     fn accum(&self, name: &str, samples: usize) -> Result<StudyAccum> {
-        let bad = |field: &str| Error::invalid(name, format!("sums.{field}"), "malformed or inconsistent sums");
+        let bad = |field: &str| {
+            Error::invalid(
+                name,
+                format!("sums.{field}"),
+                "malformed or inconsistent sums",
+            )
+        };
         let int = |s: &String, field: &str| s.parse::<i128>().map_err(|_| bad(field));
         let npairs = self.filters.len() * self.sensors.len();
         let s = &self.sums;
-        if s.pairs.len() != npairs || s.info.len() != samples || s.paired.len() != npairs * npairs.saturating_sub(1) / 2 {
+        if s.pairs.len() != npairs
+            || s.info.len() != samples
+            || s.paired.len() != npairs * npairs.saturating_sub(1) / 2
+        {
             return Err(bad("pairs"));
         }
         let mut acc = StudyAccum::new(npairs, samples);
@@ -491,12 +639,15 @@ impl StudyFile {
             }
         }
         for (p, row) in acc.paired.iter_mut().zip(&s.paired) {
-            if row.len() != 2 {
+            if row.len() != 4 {
                 return Err(bad("paired"));
             }
+            let count = |t: &String| t.parse::<u64>().map_err(|_| bad("paired"));
             *p = PairedAccum {
                 d: FixedSum(int(&row[0], "paired")?),
                 d2: FixedSum(int(&row[1], "paired")?),
+                a_only_lost: count(&row[2])?,
+                b_only_lost: count(&row[3])?,
             };
         }
         Ok(acc)
@@ -529,7 +680,8 @@ pub fn read_study(dir: &Path) -> Result<(StudyFile, PathBuf)> {
     let path = dir.join("study.toml");
     let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, &e))?;
     let name = path.display().to_string();
-    let de = toml::Deserializer::parse(&text).map_err(|e| Error::invalid(&name, "(syntax)", e.to_string()))?;
+    let de = toml::Deserializer::parse(&text)
+        .map_err(|e| Error::invalid(&name, "(syntax)", e.to_string()))?;
     let file: StudyFile = serde_path_to_error::deserialize(de).map_err(|e| {
         let field = e.path().to_string();
         Error::invalid(&name, field, e.into_inner().message().to_string())
@@ -546,14 +698,22 @@ pub fn merge_dirs(dirs: &[PathBuf]) -> Result<(StudyReport, Engagement)> {
         files.push(read_study(d)?);
     }
     let Some(((first, first_path), rest)) = files.split_first() else {
-        return Err(Error::invalid("command line", "DIR", "merge needs at least one study directory"));
+        return Err(Error::invalid(
+            "command line",
+            "DIR",
+            "merge needs at least one study directory",
+        ));
     };
     let name0 = first_path.display().to_string();
     let scen0 = first.scenario.to_toml();
     for (f, p) in rest {
         let name = p.display().to_string();
         let differ = |what: &str| {
-            Error::invalid(&name, what, format!("differs from {name0}: studies of different {what}s cannot be merged"))
+            Error::invalid(
+                &name,
+                what,
+                format!("differs from {name0}: studies of different {what}s cannot be merged"),
+            )
         };
         if f.scenario.to_toml() != scen0 {
             return Err(differ("scenario"));
@@ -578,14 +738,20 @@ pub fn merge_dirs(dirs: &[PathBuf]) -> Result<(StudyReport, Engagement)> {
             return Err(Error::invalid(
                 &w[1].2,
                 "run_start",
-                format!("runs {}..{} overlap runs {}..{} of {}", w[1].0, w[1].1, w[0].0, w[0].1, w[0].2),
+                format!(
+                    "runs {}..{} overlap runs {}..{} of {}",
+                    w[1].0, w[1].1, w[0].0, w[0].1, w[0].2
+                ),
             ));
         }
         if w[1].0 > w[0].1 {
             return Err(Error::invalid(
                 &w[1].2,
                 "run_start",
-                format!("runs {}..{} of {} and {}..{} leave a gap", w[0].0, w[0].1, w[0].2, w[1].0, w[1].1),
+                format!(
+                    "runs {}..{} of {} and {}..{} leave a gap",
+                    w[0].0, w[0].1, w[0].2, w[1].0, w[1].1
+                ),
             ));
         }
     }
@@ -599,7 +765,11 @@ pub fn merge_dirs(dirs: &[PathBuf]) -> Result<(StudyReport, Engagement)> {
     for (f, p) in &files {
         let a = f.accum(&p.display().to_string(), e.samples())?;
         if a.runs != f.run_end - f.run_start {
-            return Err(Error::invalid(p.display().to_string(), "sums.runs", "does not match the run range"));
+            return Err(Error::invalid(
+                p.display().to_string(),
+                "sums.runs",
+                "does not match the run range",
+            ));
         }
         total.merge(&a);
     }
