@@ -89,6 +89,19 @@ struct PlotEngagementArgs {
     /// The enlarged panel runs until this long after the manoeuvre ends, seconds.
     #[arg(long, value_name = "SECONDS", default_value_t = 480.0, value_parser = nonneg_f64)]
     zoom_after: f64,
+    /// Study seed of the run whose truth and estimates are drawn (with --filter/--sensor).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Run index within the study.
+    #[arg(long, default_value_t = 0)]
+    run: u64,
+    /// Draw this filter's estimates (ekf, ukf, ckf) with 2-sigma ellipses; repeat as
+    /// --filter ekf,ukf for several.
+    #[arg(long, value_name = "F")]
+    filter: Option<String>,
+    /// The sensor-position model(s) those filters are told (ship, wake, cable; default cable).
+    #[arg(long, value_name = "S")]
+    sensor: Option<String>,
 }
 
 #[derive(Args, Debug)]
@@ -579,7 +592,27 @@ fn plot(c: &PlotCommand) -> anyhow::Result<()> {
                 zoom_after_s: a.zoom_after,
                 ..Default::default()
             };
-            let e = report::plot::Engagement::from_scenario(&sc, &opts)?;
+            let filters = a
+                .filter
+                .as_deref()
+                .map(|f| towed_tma::engagement::parse_filters(f, "--filter"))
+                .transpose()?;
+            let sensors = a
+                .sensor
+                .as_deref()
+                .map(|s| towed_tma::sensor::parse_models(s, "--sensor"))
+                .transpose()?;
+            if filters.is_none() && sensors.is_some() {
+                return Err(Error::invalid("command line", "--sensor", "needs --filter").into());
+            }
+            let mut e = report::plot::Engagement::from_scenario(&sc, &opts)?;
+            if let Some(filters) = filters {
+                let sensors = sensors.unwrap_or(vec![towed_tma::sensor::SensorModel::Cable]);
+                let run = report::plot::run_estimates(&sc, a.seed, a.run, &filters, &sensors)?;
+                e.target = Some(run.truth);
+                e.target_label = format!("target (run {} of seed {})", a.run, a.seed);
+                e.estimates = run.series;
+            }
             report::plot::write_svg(&a.out, &e.to_svg()?)?;
             eprintln!("plot engagement: wrote {}", a.out.display());
         }

@@ -6,7 +6,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 mkdir -p docs
-cargo run --release --quiet -- plot engagement --out docs/engagement.svg
+cargo run --release --quiet -- plot engagement --filter ukf --sensor ship,cable --out docs/engagement.svg
 if [[ $# -ge 1 ]]; then
     cargo run --release --quiet -- plot study "$1" --out docs/study.svg
 fi

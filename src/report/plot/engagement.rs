@@ -976,3 +976,53 @@ impl Painter<'_, '_> {
         Ok(())
     }
 }
+
+/// One simulated run's truth and the estimates of some filters told some sensor-position
+/// models, ready for an [`Engagement`] picture.
+#[derive(Debug, Clone)]
+pub struct RunEstimates {
+    /// The run's truth target track at the sample times.
+    pub truth: Track,
+    /// One series per filter x sensor model.
+    pub series: Vec<EstimateSeries>,
+}
+
+/// Runs run `run` of seed `seed` of the scenario's engagement (the same run as `mc --seed`
+/// and `measure`) and collects the estimates of every filter x sensor pair. A filter that
+/// fails numerically contributes the estimates up to the failure.
+pub fn run_estimates(
+    sc: &Scenario,
+    seed: u64,
+    run: u64,
+    filters: &[crate::engagement::FilterKind],
+    sensors: &[crate::sensor::SensorModel],
+) -> Result<RunEstimates> {
+    let e = crate::engagement::Engagement::from_scenario(sc)?;
+    let draw = e.draw(&mut crate::engagement::run_rng(seed, run))?;
+    let truth = Track {
+        t_s: e.times.clone(),
+        pos: draw.truth.iter().map(|x| Vector2::new(x[0], x[1])).collect(),
+    };
+    let mut series = Vec::new();
+    for &f in filters {
+        for &s in sensors {
+            let mut track = Vec::new();
+            // A failure leaves the estimates made so far in `track`.
+            let _ = e.track(&draw, f, s, &mut track);
+            series.push(EstimateSeries {
+                filter: f.name().to_string(),
+                sensor: s.name().to_string(),
+                estimates: track
+                    .iter()
+                    .map(|p| Estimate {
+                        t_s: p.t_s,
+                        pos: p.state.position(),
+                        cov: p.state.cov.fixed_view::<2, 2>(0, 0).into_owned(),
+                    })
+                    .collect(),
+                ellipse_every: 3,
+            });
+        }
+    }
+    Ok(RunEstimates { truth, series })
+}

@@ -42,6 +42,7 @@ mod svg;
 
 pub use engagement::{
     Engagement, EngagementOptions, Estimate, EstimateSeries, Snapshot, TimeWindow, Track,
+    RunEstimates, run_estimates,
 };
 pub use study::{PER_STEP_COLUMNS, SUMMARY_COLUMNS, Study, StudySeries, anees_band, plot_study};
 
