@@ -25,10 +25,37 @@ fn split(n: usize) -> (usize, usize) {
 }
 
 fn whole_scenario(c: &mut Criterion) {
-    let mut g = c.benchmark_group("paper_scenario_1800s");
+    whole_scenario_with(
+        c,
+        "paper_scenario_1800s",
+        None,
+        &[(2, 1), (20, 6), split(100), split(1000)],
+    );
+    // The linearly implicit Rosenbrock-W method, whose steps do not shrink with N (tolerance
+    // 1e-5: within 2 cm of fine RK4 on 20 + 6 links, far below the discretisation error).
+    whole_scenario_with(
+        c,
+        "paper_scenario_1800s_implicit_tol1e-5",
+        Some(1e-5),
+        &[(20, 6), split(100), split(1000)],
+    );
+}
+
+fn whole_scenario_with(
+    c: &mut Criterion,
+    name: &str,
+    implicit_tol: Option<f64>,
+    sizes: &[(usize, usize)],
+) {
+    let mut g = c.benchmark_group(name);
     g.sample_size(10);
-    for (nc, na) in [(2, 1), (20, 6), split(100), split(1000)] {
-        let sc = paper(nc, na);
+    for &(nc, na) in sizes {
+        let mut sc = paper(nc, na);
+        if let Some(tol) = implicit_tol {
+            sc.integrator.method = towed_tma::scenario::MethodName::Implicit;
+            sc.integrator.rel_tol = tol;
+            sc.integrator.abs_tol = tol;
+        }
         let model = sc.chain_model();
         let ship = sc.trajectory().unwrap();
         let times = sc.output_times();

@@ -1001,7 +1001,11 @@ pub fn run_estimates(
     let draw = e.draw(&mut crate::engagement::run_rng(seed, run))?;
     let truth = Track {
         t_s: e.times.clone(),
-        pos: draw.truth.iter().map(|x| Vector2::new(x[0], x[1])).collect(),
+        pos: draw
+            .truth
+            .iter()
+            .map(|x| Vector2::new(x[0], x[1]))
+            .collect(),
     };
     let mut series = Vec::new();
     for &f in filters {
