@@ -27,6 +27,7 @@ pub mod cable;
 pub mod csvio;
 pub mod engagement;
 pub mod error;
+pub mod fastmath;
 pub mod metrics;
 pub mod montecarlo;
 pub mod quadrature;

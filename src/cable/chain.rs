@@ -443,7 +443,7 @@ impl ChainModel {
         // Forward sweep: link directions and hinge velocities.
         let mut v = tow_vel;
         for k in 0..nl {
-            let (s, c) = sin_cos(theta[k]);
+            let (s, c) = crate::fastmath::sin_cos(theta[k]);
             let e = Vector2::new(c, s);
             let n = Vector2::new(-s, c);
             ws_e[k] = e;
@@ -591,7 +591,7 @@ impl ChainModel {
         let mut v0 = tow_vel;
         let mut t = 0.0;
         for (k, lk) in self.links.iter().enumerate() {
-            let (s, c) = sin_cos(theta[k]);
+            let (s, c) = crate::fastmath::sin_cos(theta[k]);
             let n = Vector2::new(-s, c);
             let lam = Matrix2::identity() * lk.mu + n * n.transpose() * lk.added;
             t += rule.integrate(0.0, lk.length, |s| {
@@ -601,67 +601,5 @@ impl ChainModel {
             v0 += n * (lk.length * thetadot[k]);
         }
         t
-    }
-}
-
-/// `(sin x, cos x)` for the hot loop: reduction by multiples of pi/2 with a two-part
-/// Cody-Waite split of pi/2, then Taylor polynomials on [-pi/4, pi/4] (through x^15 for sin,
-/// x^16 for cos; the first omitted terms are below 5e-17 there). Agrees with the standard
-/// library to a few ulp for |x| < 1e5 (link angles are a few radians); falls back to it
-/// beyond. About four times cheaper than `f64::sin_cos`, which was a third of the
-/// right-hand side.
-#[inline]
-pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
-    if x.is_nan() || x.abs() >= 1e5 {
-        return x.sin_cos();
-    }
-    // pi/2 = P1 + P2 + O(4e-27): P1 has 33 significant bits, so q P1 is exact for
-    // |q| < 2^20, and the split's residual times q stays below 1e-21 for |x| < 1e5.
-    const P1: f64 = 1.570_796_326_734_125_614_166_259_765_625;
-    const P2: f64 = 6.077_100_506_506_192e-11;
-    // Round to nearest by the 1.5 * 2^52 trick (exact for |t| < 2^51; `f64::round` is a
-    // software routine on baseline x86-64).
-    const MAGIC: f64 = 6_755_399_441_055_744.0;
-    let q = (x * std::f64::consts::FRAC_2_PI + MAGIC) - MAGIC;
-    let r = (x - q * P1) - q * P2;
-    let r2 = r * r;
-    // sin r = r (1 - r^2/3! + r^4/5! - ...), cos r = 1 - r^2/2! + r^4/4! - ...
-    let sp = -r2 / 1_307_674_368_000.0 + 1.0 / 6_227_020_800.0;
-    let sp = r2 * sp + -1.0 / 39_916_800.0;
-    let sp = r2 * sp + 1.0 / 362_880.0;
-    let sp = r2 * sp + -1.0 / 5040.0;
-    let sp = r2 * sp + 1.0 / 120.0;
-    let sp = r2 * sp + -1.0 / 6.0;
-    let sn = r * r2 * sp + r;
-    let cp = r2 * 1.0 / 20_922_789_888_000.0 + -1.0 / 87_178_291_200.0;
-    let cp = r2 * cp + 1.0 / 479_001_600.0;
-    let cp = r2 * cp + -1.0 / 3_628_800.0;
-    let cp = r2 * cp + 1.0 / 40_320.0;
-    let cp = r2 * cp + -1.0 / 720.0;
-    let cp = r2 * cp + 1.0 / 24.0;
-    let cs = r2 * r2 * cp + (1.0 - 0.5 * r2);
-    match (q as i64).rem_euclid(4) {
-        0 => (sn, cs),
-        1 => (cs, -sn),
-        2 => (-sn, -cs),
-        _ => (-cs, sn),
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn fast_sin_cos_matches_std() {
-        let mut worst = 0.0f64;
-        for i in -200_000..=200_000 {
-            let x = i as f64 * 1.234_567e-4 * 7.0;
-            let (s, c) = sin_cos(x);
-            let (s0, c0) = x.sin_cos();
-            worst = worst.max((s - s0).abs()).max((c - c0).abs());
-        }
-        assert!(worst < 4e-16, "worst {worst}");
-        assert!(sin_cos(f64::NAN).0.is_nan());
     }
 }

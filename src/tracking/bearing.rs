@@ -65,14 +65,19 @@ impl BearingModel {
     /// The noise-free bearing of a target at `target` (mathematical, radians in (-pi, pi]).
     pub fn bearing_to(&self, target: &Vector2<f64>) -> f64 {
         let d = target - self.sensor;
-        d.y.atan2(d.x)
+        crate::fastmath::atan2(d.y, d.x)
     }
 }
 
 impl MeasurementModel<1> for BearingModel {
     #[inline]
     fn predict(&self, x: &StateVector) -> SVector<f64, 1> {
-        Vector1::new((x[1] - self.sensor.y).atan2(x[0] - self.sensor.x))
+        // The fast atan2 agrees with the C library's to 2 ulp and is ~4x cheaper: this is the
+        // UKF's inner loop (nine sigma points per update).
+        Vector1::new(crate::fastmath::atan2(
+            x[1] - self.sensor.y,
+            x[0] - self.sensor.x,
+        ))
     }
 
     #[inline]

@@ -75,11 +75,28 @@ impl Filter for Ekf {
         let r = model.noise();
         let pht = mul_t(p, &h);
         let s = symmetrise(&(mul(&h, &pht) + r));
-        let chol = cholesky(s, "EKF update: innovation covariance S")?;
-        // K = P H^T S^-1, i.e. K^T = S^-1 (P H^T)^T.
-        let k = chol.solve(&pht.transpose()).transpose();
         let nu = model.residual(z, &model.predict(x));
-        let nis = nu.dot(&chol.solve(&nu));
+        // K = P H^T S^-1, i.e. K^T = S^-1 (P H^T)^T; NIS = nu^T S^-1 nu.
+        let (k, nis) = if M == 1 {
+            // A scalar innovation (a bearing): S^-1 is one division, no square root.
+            let s00 = s[(0, 0)];
+            if !(s00 > 0.0 && s00.is_finite()) {
+                let context = "EKF update: innovation covariance S".to_string();
+                return Err(if s00.is_finite() {
+                    Error::NotPositiveDefinite { context }
+                } else {
+                    Error::NonFinite { context }
+                });
+            }
+            let sinv = 1.0 / s00;
+            (pht * sinv, nu[0] * nu[0] * sinv)
+        } else {
+            let chol = cholesky(s, "EKF update: innovation covariance S")?;
+            (
+                chol.solve(&pht.transpose()).transpose(),
+                nu.dot(&chol.solve(&nu)),
+            )
+        };
         let mean = x + mul(&k, &nu);
         // Joseph form with A = I - K H applied in its rank-M form: A P = P - K (H P), where
         // H P = (P H^T)^T since P is symmetric; then (A P) A^T = A P - ((A P) H^T) K^T.
@@ -87,10 +104,11 @@ impl Filter for Ekf {
         let apat = ap - mul_t(&mul_t(&ap, &h), &k);
         let cov = symmetrise(&(apat + mul_t(&mul(&k, &r), &k)));
         let state = GaussianState { mean, cov };
-        state.check_finite("EKF update")?;
-        if !(nis.is_finite() && all_finite(s.as_slice())) {
+        // The positive-definiteness test below fails on any non-finite covariance entry, so
+        // only the mean and the innovation need their own finiteness check here.
+        if !(nis.is_finite() && all_finite(s.as_slice()) && all_finite(mean.as_slice())) {
             return Err(Error::NonFinite {
-                context: "EKF update: innovation".to_string(),
+                context: "EKF update: innovation or mean".to_string(),
             });
         }
         check_spd(&cov, "EKF update: posterior covariance")?;
