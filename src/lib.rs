@@ -15,6 +15,8 @@
 //! scenario file (TOML)                               scenario
 //!   -> ship trajectory (tow point p, v, a at any t)  ship
 //!   -> cable-array dynamics (array CG, heading, ...)  cable
+//! manoeuvre planner (clarabel) <- information of     planner
+//!   candidate legs <- cable + sensor model
 //! ```
 //!
 //! Conventions are owned by [`units`]: SI and mathematical angles inside, knots and nautical
@@ -23,6 +25,7 @@
 pub mod cable;
 pub mod csvio;
 pub mod error;
+pub mod planner;
 pub mod quadrature;
 pub mod report;
 pub mod scenario;

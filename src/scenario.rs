@@ -54,6 +54,15 @@
 //! [simulation]
 //! duration_s = 1800.0           # default 1800
 //! every_s = 10.0                # output interval of `simulate`; default 10
+//!
+//! [planner]                     # optional: the manoeuvre planner (every key defaulted,
+//!                               # see `PlannerSpec`)
+//! decision_time_s = 720.0       # when the manoeuvre is chosen; default 720
+//! start_window_s = 240.0        # latest turn start after the decision, s; default 240
+//! max_turn_rate_deg_per_min = 30.0
+//! keep_out_m = 500.0            # minimum range to the estimated target; default 500
+//! # sea_room_m = [[-5000.0, -5000.0], [8000.0, -5000.0], [8000.0, 5000.0], [-5000.0, 5000.0]]
+//! criterion = "a"               # "a" (default) | "d"
 //! ```
 
 use std::path::{Path, PathBuf};
@@ -585,6 +594,9 @@ pub struct Scenario {
     /// The tracker's settings.
     #[serde(default)]
     pub tracker: TrackerSpec,
+    /// The manoeuvre planner's settings (optional; defaults when absent).
+    #[serde(default)]
+    pub planner: Option<PlannerSpec>,
     /// Where the file came from (for messages and relative paths); not part of the file.
     #[serde(skip)]
     pub source: Source,
@@ -746,7 +758,8 @@ impl Scenario {
         let m = &self.simulation;
         positive(self, "simulation.duration_s", m.duration_s, "s")?;
         positive(self, "simulation.every_s", m.every_s, "s")?;
-        self.validate_tracking()
+        self.validate_tracking()?;
+        self.validate_planner()
     }
 
     fn validate_tracking(&self) -> Result<()> {
@@ -1068,5 +1081,232 @@ fn positive(sc: &Scenario, field: &str, v: f64, unit: &str) -> Result<()> {
             field,
             format!("must be a finite number > 0 {unit} (got {v})"),
         ))
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// [planner]: the manoeuvre planner's settings (src/planner).
+
+/// The manoeuvre planner (`[planner]`, optional; every key has a default). Times are
+/// seconds from the scenario's t = 0, angles nautical degrees, distances metres.
+///
+/// The candidate manoeuvres are: turn to port or starboard by `k course_step_deg`
+/// (k = 1, 2, ... up to `max_course_change_deg`), at one of `rate_levels` rates
+/// `max_turn_rate_deg_per_min i / rate_levels` (i = 1 ..= rate_levels), starting
+/// `0, start_step_s, 2 start_step_s, ...` seconds after `decision_time_s`, up to
+/// `start_window_s`. Each is flown by the planning cable model (the tracker's,
+/// `[tracker.cable]`, with `cable_links` and `array_links` links) from the decision time to
+/// the last sample time.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlannerSpec {
+    /// Decision time, s (default 720, the paper's turn start). The estimate handed to the
+    /// planner must be at this time.
+    #[serde(default = "default_decision_time")]
+    pub decision_time_s: f64,
+    /// Latest turn start after the decision time, s (>= 0; default 240).
+    #[serde(default = "default_start_window")]
+    pub start_window_s: f64,
+    /// Step of the turn-start grid, s (> 0; default 60).
+    #[serde(default = "default_start_step")]
+    pub start_step_s: f64,
+    /// The ship's largest turn rate, degrees per minute (> 0; default 30).
+    #[serde(default = "default_max_turn_rate")]
+    pub max_turn_rate_deg_per_min: f64,
+    /// Number of turn rates in the grid, 1..=10 (default 2: half and full rate).
+    #[serde(default = "default_rate_levels")]
+    pub rate_levels: usize,
+    /// Step of the course-change grid, degrees, in (0, 180] (default 20).
+    #[serde(default = "default_course_step")]
+    pub course_step_deg: f64,
+    /// Largest course change, degrees, in [course_step_deg, 180] (default 180; larger
+    /// changes reach the same courses turning the other way).
+    #[serde(default = "default_max_course_change")]
+    pub max_course_change_deg: f64,
+    /// Minimum range from the ship to the estimated target at every check time, m (>= 0;
+    /// default 500).
+    #[serde(default = "default_keep_out")]
+    pub keep_out_m: f64,
+    /// Optional sea room: the vertices `[x_m, y_m]` of a convex polygon (either
+    /// orientation, at least 3) the ship must stay in.
+    #[serde(default)]
+    pub sea_room_m: Option<Vec<[f64; 2]>>,
+    /// Design criterion, "a" (A-optimal on the end-time position block, default) or "d"
+    /// (D-optimal).
+    #[serde(default)]
+    pub criterion: crate::planner::Criterion,
+    /// Number of range hypotheses the criterion is averaged over: 1, 3 (default) or 5.
+    #[serde(default = "default_hypotheses")]
+    pub hypotheses: usize,
+    /// Use the worst hypothesis instead of the weighted mean (default false).
+    #[serde(default)]
+    pub worst_case: bool,
+    /// Array bend at which a bearing's weight has fallen to 1/e, degrees (> 0; default 10).
+    #[serde(default = "default_bend_spread0")]
+    pub bend_spread0_deg: f64,
+    /// Floor of the endfire factor sin^2(beta), in (0, 1] (default 0.05).
+    #[serde(default = "default_endfire_floor")]
+    pub endfire_floor: f64,
+    /// Links of every cable section of the planning cable model, 1..=1000 (default 4).
+    #[serde(default = "default_planner_cable_links")]
+    pub cable_links: usize,
+    /// Links of the array of the planning cable model, 2..=1000 (default 3).
+    #[serde(default = "default_planner_array_links")]
+    pub array_links: usize,
+}
+
+fn default_decision_time() -> f64 {
+    720.0
+}
+fn default_start_window() -> f64 {
+    240.0
+}
+fn default_start_step() -> f64 {
+    60.0
+}
+fn default_max_turn_rate() -> f64 {
+    30.0
+}
+fn default_rate_levels() -> usize {
+    2
+}
+fn default_course_step() -> f64 {
+    20.0
+}
+fn default_max_course_change() -> f64 {
+    180.0
+}
+fn default_keep_out() -> f64 {
+    500.0
+}
+fn default_hypotheses() -> usize {
+    3
+}
+fn default_bend_spread0() -> f64 {
+    10.0
+}
+fn default_endfire_floor() -> f64 {
+    0.05
+}
+fn default_planner_cable_links() -> usize {
+    4
+}
+fn default_planner_array_links() -> usize {
+    3
+}
+
+impl Default for PlannerSpec {
+    fn default() -> Self {
+        PlannerSpec {
+            decision_time_s: default_decision_time(),
+            start_window_s: default_start_window(),
+            start_step_s: default_start_step(),
+            max_turn_rate_deg_per_min: default_max_turn_rate(),
+            rate_levels: default_rate_levels(),
+            course_step_deg: default_course_step(),
+            max_course_change_deg: default_max_course_change(),
+            keep_out_m: default_keep_out(),
+            sea_room_m: None,
+            criterion: crate::planner::Criterion::A,
+            hypotheses: default_hypotheses(),
+            worst_case: false,
+            bend_spread0_deg: default_bend_spread0(),
+            endfire_floor: default_endfire_floor(),
+            cable_links: default_planner_cable_links(),
+            array_links: default_planner_array_links(),
+        }
+    }
+}
+
+impl Scenario {
+    /// The `[planner]` table, or its defaults when the scenario has none.
+    pub fn planner_spec(&self) -> PlannerSpec {
+        self.planner.clone().unwrap_or_default()
+    }
+
+    fn validate_planner(&self) -> Result<()> {
+        let Some(p) = &self.planner else {
+            return Ok(());
+        };
+        finite_nonneg(self, "planner.decision_time_s", p.decision_time_s, "s")?;
+        finite_nonneg(self, "planner.start_window_s", p.start_window_s, "s")?;
+        positive(self, "planner.start_step_s", p.start_step_s, "s")?;
+        positive(
+            self,
+            "planner.max_turn_rate_deg_per_min",
+            p.max_turn_rate_deg_per_min,
+            "deg/min",
+        )?;
+        if !(1..=10).contains(&p.rate_levels) {
+            return Err(self.err(
+                "planner.rate_levels",
+                format!("must be an integer in 1..=10 (got {})", p.rate_levels),
+            ));
+        }
+        positive(
+            self,
+            "planner.course_step_deg",
+            p.course_step_deg,
+            "degrees",
+        )?;
+        if p.course_step_deg > 180.0 {
+            return Err(self.err(
+                "planner.course_step_deg",
+                format!("must be at most 180 degrees (got {})", p.course_step_deg),
+            ));
+        }
+        if !(p.max_course_change_deg.is_finite()
+            && p.max_course_change_deg >= p.course_step_deg
+            && p.max_course_change_deg <= 180.0)
+        {
+            return Err(self.err(
+                "planner.max_course_change_deg",
+                format!(
+                    "must be in [course_step_deg = {}, 180] degrees (got {})",
+                    p.course_step_deg, p.max_course_change_deg
+                ),
+            ));
+        }
+        finite_nonneg(self, "planner.keep_out_m", p.keep_out_m, "m")?;
+        if let Some(v) = &p.sea_room_m {
+            let pts: Vec<Vector2<f64>> = v.iter().map(|a| Vector2::new(a[0], a[1])).collect();
+            crate::planner::SeaRoom::new(&pts)
+                .map_err(|msg| self.err("planner.sea_room_m", msg))?;
+        }
+        if ![1, 3, 5].contains(&p.hypotheses) {
+            return Err(self.err(
+                "planner.hypotheses",
+                format!("must be 1, 3 or 5 (got {})", p.hypotheses),
+            ));
+        }
+        positive(
+            self,
+            "planner.bend_spread0_deg",
+            p.bend_spread0_deg,
+            "degrees",
+        )?;
+        if !(p.endfire_floor.is_finite() && p.endfire_floor > 0.0 && p.endfire_floor <= 1.0) {
+            return Err(self.err(
+                "planner.endfire_floor",
+                format!("must be in (0, 1] (got {})", p.endfire_floor),
+            ));
+        }
+        if !(1..=1000).contains(&p.cable_links) {
+            return Err(self.err(
+                "planner.cable_links",
+                format!("must be an integer in 1..=1000 (got {})", p.cable_links),
+            ));
+        }
+        if !(2..=1000).contains(&p.array_links) {
+            return Err(self.err(
+                "planner.array_links",
+                format!(
+                    "must be an integer in 2..=1000 (got {}): a one-link array cannot \
+                     show its bend",
+                    p.array_links
+                ),
+            ));
+        }
+        Ok(())
     }
 }
