@@ -62,12 +62,21 @@
 //! - N. Peach (1995), "Bearings-only tracking using a set of range-parameterised extended
 //!   Kalman filters", IEE Proc. Control Theory Appl. 142(1).
 
+pub(crate) mod conic;
 pub mod constraints;
+mod enumerate;
 pub mod information;
+pub mod poses;
+pub mod rhc;
 
 use nalgebra::{Matrix4, Vector4};
 
+pub use conic::Outcome;
 pub use constraints::{SeaRoom, Violation};
+pub use enumerate::{
+    Candidate, CandidateSet, Decision, Evaluation, Manoeuvre, Plan, Planner, Rejections,
+    legs_before, plan_scenario, prior_estimate,
+};
 pub use information::{Aggregate, Criterion, Objective};
 
 /// The tracker's estimate at the decision time: what the filters hand the planner.

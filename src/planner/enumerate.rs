@@ -1,0 +1,891 @@
+//! The default decision: enumerate the candidate manoeuvres, reject those that violate a
+//! constraint, pick the best.
+
+use nalgebra::{Matrix4, Vector2, Vector4};
+use rayon::prelude::*;
+
+use super::constraints::{SeaRoom, Violation, check_times};
+use super::information::{
+    Aggregate, ArraySample, Criterion, Hypothesis, Objective, WeightModel, information,
+    range_hypotheses,
+};
+use super::poses::{
+    CanonicalSet, Placement, direct_samples, hull_samples, settled_straight, state_at,
+};
+use super::{Estimate, Outcome};
+use crate::cable::{ChainModel, IntegratorSettings};
+use crate::error::{Error, Result};
+use crate::scenario::{LegSpec, PlannerSpec, Scenario, SensorMount};
+use crate::ship::{Leg, Schedule, Trajectory, TurnDirection};
+use crate::units;
+
+/// A manoeuvre from the decision time: hold the course until `start_s`, then turn at
+/// `rate_deg_per_min` to `direction` until the course is `new_course_deg`, then hold it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Manoeuvre {
+    /// Port or starboard.
+    pub direction: TurnDirection,
+    /// New course, nautical degrees in [0, 360).
+    pub new_course_deg: f64,
+    /// Turn rate, degrees per minute.
+    pub rate_deg_per_min: f64,
+    /// Time the turn starts, s (scenario time).
+    pub start_s: f64,
+}
+
+/// The predicted information and bound of one schedule.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Evaluation {
+    /// The array at the remaining sample times (empty when the cable integration failed).
+    pub samples: Vec<ArraySample>,
+    /// The information increment of the remaining bearings, one per hypothesis (physical
+    /// units, reference time = decision time).
+    pub information: Vec<Matrix4<f64>>,
+    /// Criterion value (lower is better; see [`Objective`]); `+inf` when the cable
+    /// integration failed.
+    pub value: f64,
+    /// Predicted end-of-engagement position bound, m.
+    pub bound_m: f64,
+}
+
+/// One evaluated candidate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Candidate {
+    /// The manoeuvre.
+    pub manoeuvre: Manoeuvre,
+    /// Course change, degrees (> 0).
+    pub course_change_deg: f64,
+    /// The ship's whole schedule from t = 0 (the scenario's legs before the decision time,
+    /// then the manoeuvre).
+    pub schedule: Schedule,
+    /// Its information and bound.
+    pub evaluation: Evaluation,
+    /// The first constraint it violates, if any.
+    pub violation: Option<Violation>,
+}
+
+/// How many candidates each constraint rejected.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Rejections {
+    /// Turn rate above the limit.
+    pub turn_rate: usize,
+    /// Closer than the keep-out range to the estimated target.
+    pub keep_out: usize,
+    /// Outside the sea room.
+    pub sea_room: usize,
+    /// Cable integration failed.
+    pub cable: usize,
+}
+
+/// Every candidate of one decision, evaluated.
+#[derive(Debug, Clone)]
+pub struct CandidateSet {
+    /// The criterion (scaled prior, selector, hypotheses' weights).
+    pub objective: Objective,
+    /// The range hypotheses.
+    pub hypotheses: Vec<Hypothesis>,
+    /// The candidates, in grid order (direction, course change, rate, start).
+    pub candidates: Vec<Candidate>,
+    /// The scenario's own schedule from the decision time, evaluated the same way (no
+    /// constraint check); `None` when its cable integration failed.
+    pub reference: Option<Evaluation>,
+    /// Decision time, s.
+    pub decision_time_s: f64,
+    /// End of the engagement (last sample time), s.
+    pub end_time_s: f64,
+    /// True when the poses came from the canonical (symmetry) integrations.
+    pub canonical: bool,
+}
+
+/// The chosen manoeuvre and what it is predicted to achieve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// The manoeuvre.
+    pub manoeuvre: Manoeuvre,
+    /// The criterion it was chosen by.
+    pub criterion: Criterion,
+    /// Its criterion value (lower is better).
+    pub value: f64,
+    /// Predicted end-of-engagement position bound, m.
+    pub bound_m: f64,
+    /// The same bound for the scenario's own schedule from the decision time, m.
+    pub reference_bound_m: Option<f64>,
+    /// The bound with no further bearing, m (the estimate propagated to the end).
+    pub prior_bound_m: f64,
+    /// Decision time, s.
+    pub decision_time_s: f64,
+    /// End of the engagement, s.
+    pub end_time_s: f64,
+    legs: Vec<LegSpec>,
+}
+
+impl Plan {
+    /// The ship's schedule as `[[ship.legs]]` from t = 0: the scenario's legs before the
+    /// decision time (a leg in progress cut there), a hold until the turn, the turn, and a
+    /// hold to the end of the simulation. Write it into `Scenario::ship.legs` to fly the
+    /// plan.
+    pub fn legs(&self) -> &[LegSpec] {
+        &self.legs
+    }
+}
+
+/// The result of a decision. `plan` is `Some` exactly when `outcome` is
+/// [`Outcome::Solved`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Decision {
+    /// Solved (a feasible best candidate) or infeasible (none passed the checks).
+    pub outcome: Outcome,
+    /// The plan.
+    pub plan: Option<Plan>,
+    /// Number of candidates evaluated.
+    pub candidates: usize,
+    /// Number that passed every check.
+    pub feasible: usize,
+    /// Rejections per constraint (a candidate counts once, at its first violation).
+    pub rejected: Rejections,
+}
+
+/// The planner of one scenario: its ship, sensor, planning cable model and settings.
+#[derive(Debug, Clone)]
+pub struct Planner {
+    spec: PlannerSpec,
+    source: String,
+    start: Vector2<f64>,
+    speed: f64,
+    course0_deg: f64,
+    scenario_schedule: Schedule,
+    scenario_legs: Vec<LegSpec>,
+    prefix: Vec<LegSpec>,
+    prefix_schedule: Schedule,
+    chain: ChainModel,
+    integrator: IntegratorSettings,
+    mount: SensorMount,
+    sample_times: Vec<f64>,
+    sigma: f64,
+    simulation_end: f64,
+    sea_room: Option<SeaRoom>,
+    symmetry: bool,
+}
+
+/// What [`Planner::evaluate`] sets up once per decision.
+struct Setup {
+    times: Vec<f64>,
+    ship_d: crate::ship::ShipState,
+    y_d: Option<Vec<f64>>,
+    obj: Objective,
+    hyps: Vec<Hypothesis>,
+}
+
+fn to_leg(l: &LegSpec) -> Leg {
+    match *l {
+        LegSpec::Hold { duration_s } => Leg::Hold { duration_s },
+        LegSpec::Turn {
+            to_course_deg,
+            rate_deg_per_min,
+            direction,
+        } => Leg::Turn {
+            to_course_deg,
+            rate_deg_per_min,
+            direction,
+        },
+    }
+}
+
+/// The legs of `legs` (from course `course0_deg` at t = 0) flown before `t_d`: a leg in
+/// progress is cut at `t_d` (a turn then ends on the course reached, its direction made
+/// explicit), and a hold is added when the legs end before `t_d`.
+pub fn legs_before(course0_deg: f64, legs: &[LegSpec], t_d: f64) -> Vec<LegSpec> {
+    const EPS: f64 = 1e-9;
+    let mut out = Vec::new();
+    let mut t = 0.0;
+    let mut course = units::wrap_deg_360(course0_deg);
+    for leg in legs {
+        if t >= t_d - EPS {
+            break;
+        }
+        match *leg {
+            LegSpec::Hold { duration_s } => {
+                let take = duration_s.min(t_d - t);
+                if take > EPS {
+                    out.push(LegSpec::Hold { duration_s: take });
+                }
+                t += take;
+            }
+            LegSpec::Turn {
+                to_course_deg,
+                rate_deg_per_min,
+                direction,
+            } => {
+                let target = units::wrap_deg_360(to_course_deg);
+                let cw = units::wrap_deg_360(target - course);
+                let starboard = match direction {
+                    TurnDirection::Starboard => true,
+                    TurnDirection::Port => false,
+                    TurnDirection::Shortest => cw < 180.0,
+                };
+                let change = if starboard { cw } else { 360.0 - cw };
+                let dir = if starboard {
+                    TurnDirection::Starboard
+                } else {
+                    TurnDirection::Port
+                };
+                let dur = change / rate_deg_per_min * 60.0;
+                if t + dur <= t_d + EPS {
+                    out.push(LegSpec::Turn {
+                        to_course_deg: target,
+                        rate_deg_per_min,
+                        direction: dir,
+                    });
+                    course = target;
+                    t += dur;
+                } else {
+                    let part = (t_d - t) * rate_deg_per_min / 60.0;
+                    if part > EPS {
+                        let c = units::wrap_deg_360(if starboard {
+                            course + part
+                        } else {
+                            course - part
+                        });
+                        out.push(LegSpec::Turn {
+                            to_course_deg: c,
+                            rate_deg_per_min,
+                            direction: dir,
+                        });
+                    }
+                    t = t_d;
+                }
+            }
+        }
+    }
+    if t < t_d - EPS {
+        out.push(LegSpec::Hold {
+            duration_s: t_d - t,
+        });
+    }
+    out
+}
+
+impl Planner {
+    /// The planner of `scenario` with its `[planner]` table (or the defaults).
+    pub fn from_scenario(scenario: &Scenario) -> Result<Planner> {
+        Planner::with_spec(scenario, scenario.planner_spec())
+    }
+
+    /// The planner of `scenario` with the settings `spec` (validated here).
+    pub fn with_spec(scenario: &Scenario, spec: PlannerSpec) -> Result<Planner> {
+        let mut sc = scenario.clone();
+        sc.planner = Some(spec.clone());
+        sc.validate()?;
+        let source = sc.source.name.clone();
+        if sc.ship.track_file.is_some() {
+            return Err(Error::invalid(
+                &source,
+                "ship.track_file",
+                "the planner needs the ship as a schedule of legs, not a recorded track",
+            ));
+        }
+        let scenario_schedule = sc.schedule()?;
+        let sensor = sc.sensor_spec()?.clone();
+        let sample_times = sc.sample_times()?;
+        let t_d = spec.decision_time_s;
+        let t_end = *sample_times.last().expect("at least two samples");
+        if t_d >= t_end {
+            return Err(Error::invalid(
+                &source,
+                "planner.decision_time_s",
+                format!(
+                    "must be before the last sample time {t_end} s (got {t_d} s): nothing is \
+                     left to plan"
+                ),
+            ));
+        }
+        let speed = scenario_schedule.speed();
+        let course0_deg = sc.ship.course_deg.expect("validated");
+        let start = Vector2::new(sc.ship.x_m, sc.ship.y_m);
+        let prefix = legs_before(course0_deg, &sc.ship.legs, t_d);
+        let prefix_schedule = Schedule::new(
+            start,
+            speed,
+            course0_deg,
+            &prefix.iter().map(to_leg).collect::<Vec<_>>(),
+        )
+        .map_err(|e| Error::invalid(&source, format!("ship.{}", e.field), e.message))?;
+        // The planning cable model: the tracker's, at the planner's discretisation.
+        sc.tracker.cable.cable_links = Some(spec.cable_links);
+        sc.tracker.cable.array_links = Some(spec.array_links);
+        let chain = sc.tracker_chain_model();
+        let sea_room = spec
+            .sea_room_m
+            .as_ref()
+            .map(|v| {
+                SeaRoom::new(
+                    &v.iter()
+                        .map(|a| Vector2::new(a[0], a[1]))
+                        .collect::<Vec<_>>(),
+                )
+            })
+            .transpose()
+            .map_err(|m| Error::invalid(&source, "planner.sea_room_m", m))?;
+        Ok(Planner {
+            source,
+            start,
+            speed,
+            course0_deg,
+            scenario_schedule,
+            scenario_legs: sc.ship.legs.clone(),
+            prefix,
+            prefix_schedule,
+            integrator: sc.integrator_settings(),
+            mount: sensor.mount,
+            sigma: units::deg_to_rad(sensor.bearing_sigma_deg),
+            sample_times,
+            simulation_end: sc.simulation.duration_s,
+            chain,
+            sea_room,
+            spec,
+            symmetry: true,
+        })
+    }
+
+    /// Allows (default) or forbids the symmetry shortcut of [`super::poses`]; without it
+    /// every candidate is integrated directly (slower; for checks).
+    pub fn with_symmetry(mut self, allowed: bool) -> Planner {
+        self.symmetry = allowed;
+        self
+    }
+
+    /// The settings.
+    pub fn spec(&self) -> &PlannerSpec {
+        &self.spec
+    }
+
+    /// The planning cable model.
+    pub fn chain_model(&self) -> &ChainModel {
+        &self.chain
+    }
+
+    /// The sea room, if any.
+    pub fn sea_room(&self) -> Option<&SeaRoom> {
+        self.sea_room.as_ref()
+    }
+
+    /// Decision time, s.
+    pub fn decision_time(&self) -> f64 {
+        self.spec.decision_time_s
+    }
+
+    /// End of the engagement (the last sample time), s.
+    pub fn end_time(&self) -> f64 {
+        *self.sample_times.last().expect("samples")
+    }
+
+    /// The sample times after the decision time (whose bearings are still to come), s.
+    pub fn remaining_times(&self) -> Vec<f64> {
+        let t_d = self.decision_time();
+        self.sample_times
+            .iter()
+            .copied()
+            .filter(|&t| t > t_d + 1e-9)
+            .collect()
+    }
+
+    /// The ship's schedule before the decision time (the scenario's legs, cut there).
+    pub fn prefix_schedule(&self) -> &Schedule {
+        &self.prefix_schedule
+    }
+
+    /// The scenario's own schedule.
+    pub fn scenario_schedule(&self) -> &Schedule {
+        &self.scenario_schedule
+    }
+
+    /// Bearing noise at broadside, radians.
+    pub fn sigma(&self) -> f64 {
+        self.sigma
+    }
+
+    /// The weight model of the settings.
+    pub fn weight_model(&self) -> WeightModel {
+        WeightModel {
+            bend_scale: units::deg_to_rad(self.spec.bend_spread0_deg),
+            endfire_floor: self.spec.endfire_floor,
+        }
+    }
+
+    /// The grid of course changes, deg: `step, 2 step, ...` up to the largest change.
+    pub fn course_changes(&self) -> Vec<f64> {
+        let s = &self.spec;
+        let n = (s.max_course_change_deg / s.course_step_deg + 1e-9).floor() as usize;
+        (1..=n).map(|k| k as f64 * s.course_step_deg).collect()
+    }
+
+    /// The grid of turn rates, deg/min: `max i / levels`, i = 1 ..= levels.
+    pub fn turn_rates(&self) -> Vec<f64> {
+        let s = &self.spec;
+        (1..=s.rate_levels)
+            .map(|i| s.max_turn_rate_deg_per_min * i as f64 / s.rate_levels as f64)
+            .collect()
+    }
+
+    /// The grid of turn start times, s: `t_d, t_d + step, ...` up to `t_d + window` (and
+    /// before the end of the engagement).
+    pub fn start_times(&self) -> Vec<f64> {
+        let s = &self.spec;
+        let n = (s.start_window_s / s.start_step_s + 1e-9).floor() as usize;
+        (0..=n)
+            .map(|k| s.decision_time_s + k as f64 * s.start_step_s)
+            .filter(|&t| t < self.end_time())
+            .collect()
+    }
+
+    /// The whole schedule (from t = 0) of a manoeuvre, as scenario legs: the legs before
+    /// the decision time, a hold to the turn start, the turn, a hold to the end of the
+    /// simulation.
+    pub fn legs_for(&self, m: &Manoeuvre) -> Vec<LegSpec> {
+        let mut legs = self.prefix.clone();
+        let hold = m.start_s - self.decision_time();
+        if hold > 1e-9 {
+            legs.push(LegSpec::Hold { duration_s: hold });
+        }
+        legs.push(LegSpec::Turn {
+            to_course_deg: m.new_course_deg,
+            rate_deg_per_min: m.rate_deg_per_min,
+            direction: m.direction,
+        });
+        if let Ok(s) = self.schedule_of(&legs) {
+            let rest = self.simulation_end - s.end_of_legs();
+            if rest > 1e-9 {
+                legs.push(LegSpec::Hold { duration_s: rest });
+            }
+        }
+        legs
+    }
+
+    /// True for a towed array (false: hull-mounted sensor).
+    pub fn is_towed(&self) -> bool {
+        self.mount == SensorMount::Towed
+    }
+
+    /// Every sample time of the sensor, s.
+    pub fn sample_times_all(&self) -> &[f64] {
+        &self.sample_times
+    }
+
+    /// The ship's initial course, nautical degrees.
+    pub fn initial_course_deg(&self) -> f64 {
+        self.course0_deg
+    }
+
+    /// The scenario's own legs.
+    pub fn scenario_legs(&self) -> &[LegSpec] {
+        &self.scenario_legs
+    }
+
+    /// End of the scenario's simulation, s.
+    pub fn simulation_end(&self) -> f64 {
+        self.simulation_end
+    }
+
+    /// The ship's schedule of legs from t = 0 (the scenario's start, speed and course).
+    pub fn schedule_from_legs(&self, legs: &[LegSpec]) -> Result<Schedule> {
+        self.schedule_of(legs)
+    }
+
+    fn schedule_of(&self, legs: &[LegSpec]) -> Result<Schedule> {
+        Schedule::new(
+            self.start,
+            self.speed,
+            self.course0_deg,
+            &legs.iter().map(to_leg).collect::<Vec<_>>(),
+        )
+        .map_err(|e| Error::invalid(&self.source, format!("ship.{}", e.field), e.message))
+    }
+
+    /// The ship's schedule of a manoeuvre.
+    pub fn schedule_for(&self, m: &Manoeuvre) -> Result<Schedule> {
+        self.schedule_of(&self.legs_for(m))
+    }
+
+    pub(crate) fn check_estimate(&self, est: &Estimate) -> Result<()> {
+        let t_d = self.decision_time();
+        if (est.time_s - t_d).abs() > 1e-6 * t_d.abs().max(1.0) {
+            return Err(Error::invalid(
+                &self.source,
+                "planner.decision_time_s",
+                format!(
+                    "the estimate is at t = {} s but the decision time is {t_d} s: hand the \
+                     planner the tracker's estimate at the decision time",
+                    est.time_s
+                ),
+            ));
+        }
+        if !est.mean.iter().all(|v| v.is_finite()) {
+            return Err(Error::NonFinite {
+                context: "planner: estimate mean".into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// The first constraint a schedule violates (module [`super::constraints`]).
+    pub fn violation(
+        &self,
+        schedule: &Schedule,
+        rate_deg_per_min: f64,
+        est: &Estimate,
+    ) -> Option<Violation> {
+        let s = &self.spec;
+        if rate_deg_per_min > s.max_turn_rate_deg_per_min * (1.0 + 1e-12) {
+            return Some(Violation::TurnRate { rate_deg_per_min });
+        }
+        let t_d = self.decision_time();
+        let times = check_times(t_d, self.end_time(), &self.sample_times);
+        let mp = Vector2::new(est.mean[0], est.mean[1]);
+        let mv = Vector2::new(est.mean[2], est.mean[3]);
+        let mut closest: Option<(f64, f64)> = None;
+        for &t in &times {
+            let p = schedule.state(t).pos;
+            let r = (p - (mp + mv * (t - t_d))).norm();
+            if r < s.keep_out_m && closest.is_none_or(|(_, rc)| r < rc) {
+                closest = Some((t, r));
+            }
+        }
+        if let Some((t_s, range_m)) = closest {
+            return Some(Violation::KeepOut { t_s, range_m });
+        }
+        if let Some(room) = &self.sea_room {
+            if let Some(&t_s) = times
+                .iter()
+                .find(|&&t| !room.contains(schedule.state(t).pos))
+            {
+                return Some(Violation::SeaRoom { t_s });
+            }
+        }
+        None
+    }
+
+    pub(crate) fn objective_and_hypotheses_at(
+        &self,
+        est: &Estimate,
+        sensor: Vector2<f64>,
+    ) -> Result<(Objective, Vec<Hypothesis>)> {
+        let hyps = range_hypotheses(&est.mean, &est.cov, sensor, self.spec.hypotheses)?;
+        let weights: Vec<f64> = hyps.iter().map(|h| h.weight).collect();
+        let aggregate = if self.spec.worst_case {
+            Aggregate::WorstCase
+        } else {
+            Aggregate::Average
+        };
+        let obj = Objective::new(
+            &est.cov,
+            self.end_time() - self.decision_time(),
+            &weights,
+            self.spec.criterion,
+            aggregate,
+        )?;
+        Ok((obj, hyps))
+    }
+
+    /// The information and bound of the array `samples` (None: the cable integration
+    /// failed).
+    fn evaluation(
+        &self,
+        samples: Option<Vec<ArraySample>>,
+        obj: &Objective,
+        hyps: &[Hypothesis],
+    ) -> Option<Evaluation> {
+        let s = samples?;
+        let wm = self.weight_model();
+        let t_d = self.decision_time();
+        let info: Vec<Matrix4<f64>> = hyps
+            .iter()
+            .map(|h| information(&h.state, t_d, &s, &wm, self.sigma))
+            .collect();
+        Some(Evaluation {
+            value: obj.value(&info),
+            bound_m: obj.bound_m(&info),
+            samples: s,
+            information: info,
+        })
+    }
+
+    fn setup(&self, est: &Estimate) -> Result<Setup> {
+        self.check_estimate(est)?;
+        let t_d = self.decision_time();
+        let ship_d = self.prefix_schedule.state(t_d);
+        let t0 = self.sample_times[0].min(0.0);
+        let y_d = if self.mount == SensorMount::Towed {
+            Some(state_at(
+                &self.chain,
+                &self.prefix_schedule,
+                t0,
+                t_d,
+                &self.integrator,
+            )?)
+        } else {
+            None
+        };
+        let sensor_d = match &y_d {
+            Some(y) => {
+                let nodes = self.chain.nodes(ship_d.pos, &y[..self.chain.len()]);
+                self.chain.array_pose(&nodes).cg
+            }
+            None => ship_d.pos,
+        };
+        let (obj, hyps) = self.objective_and_hypotheses_at(est, sensor_d)?;
+        Ok(Setup {
+            times: self.remaining_times(),
+            ship_d,
+            y_d,
+            obj,
+            hyps,
+        })
+    }
+
+    fn direct(&self, setup: &Setup, schedule: &Schedule) -> Result<Vec<ArraySample>> {
+        match &setup.y_d {
+            None => Ok(hull_samples(schedule, &setup.times)),
+            Some(y) => direct_samples(
+                &self.chain,
+                schedule,
+                self.decision_time(),
+                y,
+                &setup.times,
+                &self.integrator,
+            ),
+        }
+    }
+
+    /// Evaluates any ship schedule that agrees with the scenario's before the decision time
+    /// (integrating the planning cable model along it from the decision time). No
+    /// constraint is checked.
+    pub fn evaluate_schedule(&self, est: &Estimate, schedule: &Schedule) -> Result<Evaluation> {
+        let setup = self.setup(est)?;
+        let samples = self.direct(&setup, schedule)?;
+        Ok(self
+            .evaluation(Some(samples), &setup.obj, &setup.hyps)
+            .expect("samples given"))
+    }
+
+    /// Evaluates every candidate of the grid (and the scenario's own schedule) from the
+    /// tracker's estimate at the decision time.
+    pub fn evaluate(&self, est: &Estimate) -> Result<CandidateSet> {
+        let setup = self.setup(est)?;
+        let Setup {
+            times,
+            ship_d,
+            y_d,
+            obj,
+            hyps,
+        } = &setup;
+        let t_d = self.decision_time();
+        let course = ship_d.course_math();
+        let course_deg = units::math_rad_to_nautical_deg(course);
+        let towed = y_d.is_some();
+        let deltas = self.course_changes();
+        let rates = self.turn_rates();
+        let starts = self.start_times();
+        let mut grid = Vec::new();
+        for dir in [TurnDirection::Port, TurnDirection::Starboard] {
+            for (di, &d) in deltas.iter().enumerate() {
+                for (ri, &r) in rates.iter().enumerate() {
+                    for &s in &starts {
+                        let new_course = units::wrap_deg_360(match dir {
+                            TurnDirection::Starboard => course_deg + d,
+                            _ => course_deg - d,
+                        });
+                        grid.push((
+                            di,
+                            ri,
+                            Manoeuvre {
+                                direction: dir,
+                                new_course_deg: new_course,
+                                rate_deg_per_min: r,
+                                start_s: s,
+                            },
+                        ));
+                    }
+                }
+            }
+        }
+        let canonical = towed
+            && self.symmetry
+            && self.chain.current() == Vector2::zeros()
+            && ship_d.acc == Vector2::zeros()
+            && y_d
+                .as_ref()
+                .is_some_and(|y| settled_straight(&self.chain, y, course));
+        let canon = canonical.then(|| {
+            let taus: Vec<f64> = starts
+                .iter()
+                .flat_map(|&s| times.iter().map(move |&t| t - s))
+                .filter(|&tau| tau > 1e-9)
+                .collect();
+            CanonicalSet::new(
+                &self.chain,
+                &self.integrator,
+                self.speed,
+                &rates,
+                &deltas,
+                taus,
+            )
+        });
+        let candidates: Vec<Candidate> = grid
+            .par_iter()
+            .map(|&(di, ri, m)| -> Result<Candidate> {
+                let schedule = self.schedule_for(&m)?;
+                let samples = match &canon {
+                    Some(c) => c.samples(
+                        ri,
+                        di,
+                        &Placement {
+                            direction: m.direction,
+                            start: m.start_s,
+                            p_start: schedule.state(m.start_s).pos,
+                            course,
+                        },
+                        times,
+                    ),
+                    None => self.direct(&setup, &schedule).ok(),
+                };
+                let (evaluation, violation) = match self.evaluation(samples, obj, hyps) {
+                    Some(e) => {
+                        let v = self.violation(&schedule, m.rate_deg_per_min, est);
+                        (e, v)
+                    }
+                    None => (
+                        Evaluation {
+                            samples: Vec::new(),
+                            information: Vec::new(),
+                            value: f64::INFINITY,
+                            bound_m: f64::INFINITY,
+                        },
+                        Some(Violation::Cable),
+                    ),
+                };
+                Ok(Candidate {
+                    manoeuvre: m,
+                    course_change_deg: deltas[di],
+                    schedule,
+                    evaluation,
+                    violation,
+                })
+            })
+            .collect::<Result<_>>()?;
+
+        let reference = {
+            let samples = self.direct(&setup, &self.scenario_schedule).ok();
+            self.evaluation(samples, obj, hyps)
+        };
+        Ok(CandidateSet {
+            objective: obj.clone(),
+            hypotheses: hyps.clone(),
+            candidates,
+            reference,
+            decision_time_s: t_d,
+            end_time_s: self.end_time(),
+            canonical,
+        })
+    }
+
+    /// Plans: evaluates every candidate and picks the feasible one with the lowest
+    /// criterion value ([`Outcome::Infeasible`] when none passes every check).
+    pub fn plan(&self, est: &Estimate) -> Result<Decision> {
+        let set = self.evaluate(est)?;
+        Ok(self.decide(&set))
+    }
+
+    /// The decision over an evaluated set.
+    pub fn decide(&self, set: &CandidateSet) -> Decision {
+        let mut rejected = Rejections::default();
+        let mut best: Option<&Candidate> = None;
+        let mut feasible = 0;
+        for c in &set.candidates {
+            match c.violation {
+                Some(Violation::TurnRate { .. }) => rejected.turn_rate += 1,
+                Some(Violation::KeepOut { .. }) => rejected.keep_out += 1,
+                Some(Violation::SeaRoom { .. }) => rejected.sea_room += 1,
+                Some(Violation::Cable) => rejected.cable += 1,
+                None if c.evaluation.value.is_finite() => {
+                    feasible += 1;
+                    if best.is_none_or(|b| c.evaluation.value < b.evaluation.value) {
+                        best = Some(c);
+                    }
+                }
+                None => rejected.cable += 1,
+            }
+        }
+        let plan = best.map(|c| Plan {
+            manoeuvre: c.manoeuvre,
+            criterion: set.objective.criterion(),
+            value: c.evaluation.value,
+            bound_m: c.evaluation.bound_m,
+            reference_bound_m: set.reference.as_ref().map(|r| r.bound_m),
+            prior_bound_m: set.objective.prior_bound_m(),
+            decision_time_s: set.decision_time_s,
+            end_time_s: set.end_time_s,
+            legs: self.legs_for(&c.manoeuvre),
+        });
+        Decision {
+            outcome: if plan.is_some() {
+                Outcome::Solved
+            } else {
+                Outcome::Infeasible
+            },
+            plan,
+            candidates: set.candidates.len(),
+            feasible,
+            rejected,
+        }
+    }
+}
+
+/// Plans with a scenario's `[planner]` settings from the tracker's estimate at the decision
+/// time.
+pub fn plan_scenario(scenario: &Scenario, estimate: &Estimate) -> Result<Decision> {
+    Planner::from_scenario(scenario)?.plan(estimate)
+}
+
+/// The prior of tracking.md (the literature's initialisation formulas) placed at bearing
+/// `bearing_deg` (nautical) and range `range_m` from `sensor`, with bearing standard
+/// deviation `bearing_sigma_deg`, range standard deviation `range_sigma_m`, target speed
+/// `speed_kn` (sd `speed_sigma_kn`) on course `course_deg` (sd `course_sigma_deg`), as an
+/// absolute state `[x, y, vx, vy]` at `time_s`. A stand-in for a tracker's estimate.
+#[allow(clippy::too_many_arguments)]
+pub fn prior_estimate(
+    time_s: f64,
+    sensor: Vector2<f64>,
+    bearing_deg: f64,
+    bearing_sigma_deg: f64,
+    range_m: f64,
+    range_sigma_m: f64,
+    speed_kn: f64,
+    speed_sigma_kn: f64,
+    course_deg: f64,
+    course_sigma_deg: f64,
+) -> Estimate {
+    let th = units::deg_to_rad(bearing_deg);
+    let s_th = units::deg_to_rad(bearing_sigma_deg);
+    let c0 = units::deg_to_rad(course_deg);
+    let s_c = units::deg_to_rad(course_sigma_deg);
+    let s0 = units::knots_to_mps(speed_kn);
+    let s_s = units::knots_to_mps(speed_sigma_kn);
+    let (st, ct) = th.sin_cos();
+    let (sc, cc) = c0.sin_cos();
+    let r0 = range_m;
+    let s_r = range_sigma_m;
+    let mut p = Matrix4::zeros();
+    p[(0, 0)] = (r0 * s_th * ct).powi(2) + (s_r * st).powi(2);
+    p[(1, 1)] = (r0 * s_th * st).powi(2) + (s_r * ct).powi(2);
+    p[(0, 1)] = (s_r * s_r - (r0 * s_th).powi(2)) * st * ct;
+    p[(1, 0)] = p[(0, 1)];
+    p[(2, 2)] = (s0 * s_c * cc).powi(2) + (s_s * sc).powi(2);
+    p[(3, 3)] = (s0 * s_c * sc).powi(2) + (s_s * cc).powi(2);
+    p[(2, 3)] = (s_s * s_s - (s0 * s_c).powi(2)) * sc * cc;
+    p[(3, 2)] = p[(2, 3)];
+    Estimate {
+        time_s,
+        mean: Vector4::new(sensor.x + r0 * st, sensor.y + r0 * ct, s0 * sc, s0 * cc),
+        cov: p,
+    }
+}
