@@ -148,6 +148,16 @@ impl ConicProblem {
         }
     }
 
+    /// Number of constraint rows so far.
+    pub fn rows(&self) -> usize {
+        self.b.len()
+    }
+
+    /// Number of variables.
+    pub fn vars(&self) -> usize {
+        self.n
+    }
+
     /// Adds `v` to the quadratic cost entry `P[i][j]` (stored upper triangle: `i <= j`).
     pub fn p(&mut self, i: usize, j: usize, v: f64) {
         let (i, j) = if i <= j { (i, j) } else { (j, i) };

@@ -64,6 +64,7 @@
 
 pub(crate) mod conic;
 pub mod constraints;
+pub mod design;
 mod enumerate;
 pub mod information;
 pub mod poses;
