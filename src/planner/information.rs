@@ -492,11 +492,7 @@ mod tests {
             xp[i] += step;
             xm[i] -= step;
             let fd = (bearing(&xp) - bearing(&xm)) / (2.0 * step);
-            assert!(
-                (fd - h[i]).abs() < 1e-7 * h[i].abs(),
-                "{i}: {fd} {}",
-                h[i]
-            );
+            assert!((fd - h[i]).abs() < 1e-7 * h[i].abs(), "{i}: {fd} {}", h[i]);
         }
     }
 
