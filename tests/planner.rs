@@ -7,6 +7,7 @@ use nalgebra::{Matrix4, Vector2, Vector4};
 use proptest::prelude::*;
 
 use towed_tma::Error;
+use towed_tma::planner::constraints::check_times;
 use towed_tma::planner::design::{
     DForm, best_candidate, mixture_value, relaxed_design, relaxed_design_all,
 };
@@ -429,24 +430,22 @@ fn infeasible_constraint_sets_are_reported_as_infeasible() {
     assert_eq!(r.outcome, Outcome::Infeasible);
 }
 
-/// Independent check of a plan's schedule against the constraints (every 5 s and at the
-/// samples, which include the planner's 10 s check times).
+/// Independent check of a flown schedule against the constraints at the planner's check
+/// times (every 10 s and every sample from the decision to the end, where the planner
+/// guarantees them), with the polygon test written from the vertices.
 fn check_schedule(
     ship: &Schedule,
     spec: &PlannerSpec,
     est: &Estimate,
     t_d: f64,
-    t_end: f64,
+    pl: &Planner,
 ) -> Result<(), String> {
-    let mut t = t_d;
-    while t <= t_end + 1e-9 {
+    for t in check_times(t_d, pl.end_time(), pl.sample_times_all()) {
         let p = ship.state(t).pos;
         let m = Vector2::new(est.mean[0], est.mean[1])
             + Vector2::new(est.mean[2], est.mean[3]) * (t - t_d);
         let r = (p - m).norm();
-        // Between the planner's 10 s check times the ship can cut a corner by at most
-        // V^2 dt^2 / (8 R_turn) < 1 m at 5 kn and 30 deg/min.
-        if r < spec.keep_out_m - 1.0 {
+        if r < spec.keep_out_m {
             return Err(format!("t = {t}: range {r} < keep-out {}", spec.keep_out_m));
         }
         if let Some(v) = &spec.sea_room_m {
@@ -457,15 +456,71 @@ fn check_schedule(
             for i in 0..n {
                 let (a, b) = (v[i], v[(i + 1) % n]);
                 let cross = (b[0] - a[0]) * (p.y - a[1]) - (b[1] - a[1]) * (p.x - a[0]);
-                let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
-                if cross * area.signum() / len < -1.0 {
-                    return Err(format!("t = {t}: outside the sea room by {}", -cross / len));
+                // Inside is to the left of every edge of a counter-clockwise polygon.
+                if cross * area.signum() < -1e-9 {
+                    return Err(format!("t = {t}: outside the sea room (edge {i})"));
                 }
             }
         }
-        t += 5.0;
     }
     Ok(())
+}
+
+/// A random estimate and constraint set around the paper's ship at `t_d`.
+#[allow(clippy::too_many_arguments)]
+fn random_case(
+    t_d: f64,
+    bearing: f64,
+    range: f64,
+    range_sd: f64,
+    speed: f64,
+    course: f64,
+    keep_out: f64,
+    room: Option<(f64, f64, f64, f64, f64)>,
+    max_rate: f64,
+) -> (Scenario, PlannerSpec, Estimate) {
+    let sc = Scenario::paper();
+    let ship = sc.schedule().unwrap();
+    let p_d = ship.state(t_d).pos;
+    let sensor = p_d - units::unit(ship.state(t_d).course_math()) * 850.0;
+    let est = prior_estimate(
+        t_d, sensor, bearing, 0.5, range, range_sd, speed, 2.0, course, 40.0,
+    );
+    let sea_room = room.map(|(a, b, rot, ox, oy)| {
+        // A rotated rectangle containing the ship at t_d.
+        let c = p_d + Vector2::new(ox * a * 0.8, oy * b * 0.8);
+        let (s, co) = rot.sin_cos();
+        [(-a, -b), (a, -b), (a, b), (-a, b)]
+            .iter()
+            .map(|&(x, y)| [c.x + co * x - s * y, c.y + s * x + co * y])
+            .collect::<Vec<_>>()
+    });
+    let mut spec = sc.planner_spec();
+    spec.decision_time_s = t_d;
+    spec.keep_out_m = keep_out;
+    spec.sea_room_m = sea_room;
+    spec.max_turn_rate_deg_per_min = max_rate;
+    spec.course_step_deg = 30.0;
+    spec.start_window_s = 120.0;
+    (sc, spec, est)
+}
+
+/// Flies `legs` from t = 0 and checks the plan re-uses the scenario's track before `t_d`.
+fn fly(sc: &Scenario, legs: &[LegSpec], t_d: f64) -> Result<Schedule, String> {
+    let mut s2 = sc.clone();
+    s2.ship.legs = legs.to_vec();
+    s2.validate().map_err(|e| e.to_string())?;
+    let flown = s2.schedule().unwrap();
+    let own = sc.schedule().unwrap();
+    for k in 0..=10 {
+        let t = t_d * k as f64 / 10.0;
+        if (flown.state(t).pos - own.state(t).pos).norm() > 1e-6 {
+            return Err(format!(
+                "the plan departs from the scenario's track at t = {t}"
+            ));
+        }
+    }
+    Ok(flown)
 }
 
 proptest! {
@@ -486,50 +541,55 @@ proptest! {
         room in prop::option::of((500.0..6000.0f64, 500.0..6000.0f64, -0.9..0.9f64, -1.0..1.0f64, -1.0..1.0f64)),
         max_rate in 10.0..40.0f64,
     ) {
-        let sc = Scenario::paper();
-        let ship = sc.schedule().unwrap();
-        let p_d = ship.state(t_d).pos;
-        let sensor = p_d - units::unit(ship.state(t_d).course_math()) * 850.0;
-        let est = prior_estimate(t_d, sensor, bearing, 0.5, range, range_sd, speed, 2.0, course, 40.0);
-        let sea_room = room.map(|(a, b, rot, ox, oy)| {
-            // A rotated rectangle containing the ship at t_d.
-            let c = p_d + Vector2::new(ox * a * 0.8, oy * b * 0.8);
-            let (s, co) = rot.sin_cos();
-            [(-a, -b), (a, -b), (a, b), (-a, b)]
-                .iter()
-                .map(|&(x, y)| [c.x + co * x - s * y, c.y + s * x + co * y])
-                .collect::<Vec<_>>()
-        });
-        let mut spec = sc.planner_spec();
-        spec.decision_time_s = t_d;
-        spec.keep_out_m = keep_out;
-        spec.sea_room_m = sea_room;
-        spec.max_turn_rate_deg_per_min = max_rate;
-        spec.course_step_deg = 30.0;
-        spec.start_window_s = 120.0;
+        let (sc, spec, est) =
+            random_case(t_d, bearing, range, range_sd, speed, course, keep_out, room, max_rate);
         let pl = Planner::with_spec(&sc, spec.clone()).unwrap();
         let d = pl.plan(&est).unwrap();
+        eprintln!("enumeration case: {:?}, {} of {} feasible", d.outcome, d.feasible, d.candidates);
         prop_assert_eq!(d.plan.is_some(), d.outcome == Outcome::Solved);
         if let Some(plan) = &d.plan {
             let m = plan.manoeuvre;
             prop_assert!(m.rate_deg_per_min <= max_rate * (1.0 + 1e-12));
             prop_assert!(m.start_s >= t_d && m.start_s <= t_d + spec.start_window_s + 1e-9);
-            let mut s2 = sc.clone();
-            s2.ship.legs = plan.legs().to_vec();
-            s2.validate().unwrap();
-            let flown = s2.schedule().unwrap();
-            // The plan re-uses the scenario's track before the decision time.
-            for k in 0..=10 {
-                let t = t_d * k as f64 / 10.0;
-                prop_assert!((flown.state(t).pos - ship.state(t).pos).norm() < 1e-6);
-            }
-            if let Err(e) = check_schedule(&flown, &spec, &est, t_d, pl.end_time()) {
-                return Err(TestCaseError::fail(e));
-            }
-            // The plan's bound is the best among the feasible candidates it reports.
+            let flown = fly(&sc, plan.legs(), t_d).map_err(TestCaseError::fail)?;
+            check_schedule(&flown, &spec, &est, t_d, &pl).map_err(TestCaseError::fail)?;
             prop_assert!(plan.bound_m.is_finite() && plan.bound_m > 0.0);
         } else {
             prop_assert_eq!(d.feasible, 0);
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        failure_persistence: None,
+        ..ProptestConfig::with_cases(8)
+    })]
+
+    #[test]
+    fn every_receding_horizon_plan_satisfies_every_constraint(
+        bearing in 0.0..360.0f64,
+        range in 1500.0..8000.0f64,
+        speed in 0.5..8.0f64,
+        course in 0.0..360.0f64,
+        keep_out in 0.0..2000.0f64,
+        room in prop::option::of((1500.0..6000.0f64, 1500.0..6000.0f64, -0.9..0.9f64, -1.0..1.0f64, -1.0..1.0f64)),
+        max_rate in 10.0..40.0f64,
+    ) {
+        let (sc, spec, est) =
+            random_case(720.0, bearing, range, 1500.0, speed, course, keep_out, room, max_rate);
+        let pl = Planner::with_spec(&sc, spec.clone()).unwrap();
+        let plan = plan_headings(&pl, &est, &RhcSettings { steps: 12, ..RhcSettings::default() })
+            .unwrap();
+        eprintln!("rhc case: {:?}, {} QPs", plan.outcome, plan.qps);
+        if plan.outcome == Outcome::Solved {
+            for r in &plan.rates_deg_per_min {
+                prop_assert!(r.abs() <= max_rate * (1.0 + 1e-9));
+            }
+            let flown = fly(&sc, plan.legs(), 720.0).map_err(TestCaseError::fail)?;
+            check_schedule(&flown, &spec, &est, 720.0, &pl).map_err(TestCaseError::fail)?;
+        } else {
+            prop_assert!(plan.legs().is_empty());
         }
     }
 }
