@@ -18,6 +18,10 @@
 //!   -> truth target, bearings at the true array       tracking::truth
 //!   -> trackers (EKF, UKF, CKF) told the sensor pose  tracking
 //!   -> metrics (errors, NEES/NIS, loss, PCRLB)        metrics
+//!   -> Monte Carlo aggregation (exact, shardable)     montecarlo, regression
+//!   -> tables, CSV, plots                             report
+//! manoeuvre planner (clarabel) <- information of     planner
+//!   candidate legs <- cable + sensor model
 //! ```
 //!
 //! Conventions are owned by [`units`]: SI and mathematical angles inside, knots and nautical
@@ -30,6 +34,7 @@ pub mod error;
 pub mod fastmath;
 pub mod metrics;
 pub mod montecarlo;
+pub mod planner;
 pub mod quadrature;
 pub mod recorded;
 pub mod regression;
