@@ -161,6 +161,8 @@ pub enum PriorMode {
 pub struct RunDraw<R> {
     /// Truth states at the sample times.
     pub truth: Vec<StateVector>,
+    /// The standard normals of the bearing noise, one per sample.
+    pub noise: Vec<f64>,
     /// Noisy bearings measured at the true sensor (mathematical radians, in (-pi, pi]).
     pub bearings: Vec<f64>,
     /// The generator as it stands before the prior draw (cloned for every tracker).
@@ -264,19 +266,69 @@ impl Engagement {
 
     /// Draws one run's truth and bearings from `rng` (see the module docs for the order).
     pub fn draw<R: Rng + Clone>(&self, rng: &mut R) -> Result<RunDraw<R>> {
+        use rand_distr::{Distribution, StandardNormal};
         let truth = truth::random_trajectory(&self.truth_motion, &self.target0, &self.times, rng)?;
-        let bearings = truth
+        let noise: Vec<f64> = (0..self.times.len())
+            .map(|_| StandardNormal.sample(rng))
+            .collect();
+        let mut draw = RunDraw {
+            truth,
+            noise,
+            bearings: Vec::new(),
+            prior_rng: rng.clone(),
+        };
+        draw.bearings = self.bearings_of(&draw);
+        Ok(draw)
+    }
+
+    /// The noisy bearings of a run's truth and noise measured at this engagement's true
+    /// sensor: `wrap(atan2(dy, dx) + sd n_k)`.
+    pub fn bearings_of<R>(&self, draw: &RunDraw<R>) -> Vec<f64> {
+        draw.truth
             .iter()
             .zip(&self.geometry.truth)
-            .map(|(x, s)| {
-                truth::noisy_bearing(&Vector2::new(x[0], x[1]), &s.position, self.bearing_sd, rng)
+            .zip(&draw.noise)
+            .map(|((x, s), n)| {
+                let z = truth::true_bearing(&Vector2::new(x[0], x[1]), &s.position);
+                units::wrap_pi(z + self.bearing_sd * n)
             })
-            .collect();
-        Ok(RunDraw {
-            truth,
-            bearings,
-            prior_rng: rng.clone(),
-        })
+            .collect()
+    }
+
+    /// The same run seen by this engagement's sensors (another ship track, say): same truth,
+    /// same noise and prior draws, bearings recomputed at this engagement's true sensor.
+    pub fn redraw<R: Clone>(&self, draw: &RunDraw<R>) -> RunDraw<R> {
+        let mut d = draw.clone();
+        d.bearings = self.bearings_of(draw);
+        d
+    }
+
+    /// The estimate of filter `kind` told `sensor` at time `t` (at or after the first sample):
+    /// the track over the samples up to `t`, predicted to `t`.
+    pub fn estimate_at<R: Rng + Clone>(
+        &self,
+        draw: &RunDraw<R>,
+        kind: FilterKind,
+        sensor: SensorModel,
+        t: f64,
+    ) -> Result<crate::tracking::GaussianState> {
+        use crate::tracking::Filter;
+        let n = self.times.partition_point(|&s| s <= t + 1e-9).max(1);
+        let mut bearings = self.measurements(draw, sensor)?;
+        bearings.truncate(n);
+        let prior = self.prior_for(draw, sensor)?;
+        let mut track = Vec::with_capacity(n);
+        self.filters
+            .run_into(kind, &self.filter_motion, &prior, &bearings, &mut track)
+            .map_err(Error::from)?;
+        let last = track.last().expect("at least the initial estimate");
+        let dt = t - last.t_s;
+        if dt <= 0.0 {
+            return Ok(last.state);
+        }
+        self.filters
+            .ekf
+            .predict(&last.state, &self.filter_motion, dt)
     }
 
     /// The bearing measurements as tracker `sensor` sees them: the drawn values, each with

@@ -205,6 +205,11 @@ struct McArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// Closed loop: also run every pair with its tracker planning the manoeuvre at the
+    /// scenario's [planner] decision time from its own estimate, and the ship flying the plan
+    /// (extra rows marked `planned` in the table and the CSVs' `plan` column).
+    #[arg(long)]
+    plan: bool,
 }
 
 #[derive(Args, Debug)]
@@ -526,6 +531,12 @@ fn mc(a: &McArgs) -> anyhow::Result<()> {
         runs: runs.clone(),
         filters,
         sensors,
+        plan: a.plan,
+    };
+    let closed = if a.plan {
+        Some(montecarlo::ClosedLoop::new(&sc)?)
+    } else {
+        None
     };
     let n = runs.end - runs.start;
     let bar = if a.quiet || !std::io::stderr().is_terminal() {
@@ -540,9 +551,13 @@ fn mc(a: &McArgs) -> anyhow::Result<()> {
         );
         b
     };
-    let accum = montecarlo::run_study(&engagement, &spec, a.threads.unwrap_or(0), &|d| {
-        bar.set_position(d)
-    })?;
+    let accum = montecarlo::run_study_closed(
+        &engagement,
+        &spec,
+        closed.as_ref(),
+        a.threads.unwrap_or(0),
+        &|d| bar.set_position(d),
+    )?;
     bar.finish_and_clear();
     let report = StudyReport::new(&engagement, &sc, &spec, accum)?;
     montecarlo::write_study(&a.out, &report)?;

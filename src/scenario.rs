@@ -1149,6 +1149,10 @@ pub struct PlannerSpec {
     /// Use the worst hypothesis instead of the weighted mean (default false).
     #[serde(default)]
     pub worst_case: bool,
+    /// Combine the hypotheses by the weighted geometric mean of the A-criterion instead of
+    /// the arithmetic mean, so far-range hypotheses do not dominate (default false).
+    #[serde(default)]
+    pub geometric_mean: bool,
     /// Array bend at which a bearing's weight has fallen to 1/e, degrees (> 0; default 10).
     #[serde(default = "default_bend_spread0")]
     pub bend_spread0_deg: f64,
@@ -1161,6 +1165,13 @@ pub struct PlannerSpec {
     /// Links of the array of the planning cable model, 2..=1000 (default 3).
     #[serde(default = "default_planner_array_links")]
     pub array_links: usize,
+    /// A candidate replaces the scenario's own manoeuvre only when its predicted bound is
+    /// lower by more than this fraction of the scenario manoeuvre's, in [0, 1) (default 0:
+    /// always take the best candidate). The prediction rests on an estimate whose range is
+    /// barely observed before the manoeuvre; a margin keeps noise in it from switching to a
+    /// manoeuvre that is only predicted to be better.
+    #[serde(default)]
+    pub switch_margin: f64,
 }
 
 fn default_decision_time() -> f64 {
@@ -1218,10 +1229,12 @@ impl Default for PlannerSpec {
             criterion: crate::planner::Criterion::A,
             hypotheses: default_hypotheses(),
             worst_case: false,
+            geometric_mean: false,
             bend_spread0_deg: default_bend_spread0(),
             endfire_floor: default_endfire_floor(),
             cable_links: default_planner_cable_links(),
             array_links: default_planner_array_links(),
+            switch_margin: 0.0,
         }
     }
 }
@@ -1293,6 +1306,12 @@ impl Scenario {
             p.bend_spread0_deg,
             "degrees",
         )?;
+        if !(p.switch_margin.is_finite() && (0.0..1.0).contains(&p.switch_margin)) {
+            return Err(self.err(
+                "planner.switch_margin",
+                format!("must be in [0, 1) (got {})", p.switch_margin),
+            ));
+        }
         if !(p.endfire_floor.is_finite() && p.endfire_floor > 0.0 && p.endfire_floor <= 1.0) {
             return Err(self.err(
                 "planner.endfire_floor",

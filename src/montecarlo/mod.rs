@@ -49,15 +49,147 @@ pub struct StudySpec {
     pub filters: Vec<FilterKind>,
     /// Sensor-position models, in table order.
     pub sensors: Vec<SensorModel>,
+    /// Also run every pair closed loop: its tracker plans the manoeuvre at the decision time
+    /// from its own estimate and the ship flies that plan ([`crate::planner`]).
+    pub plan: bool,
+}
+
+/// One row of a study: a filter, a sensor-position model, and whether the ship flew the
+/// scenario's manoeuvre or the tracker's plan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct PairKey {
+    /// Filter.
+    pub filter: FilterKind,
+    /// Sensor-position model.
+    pub sensor: SensorModel,
+    /// True for the closed-loop (planned) row.
+    pub planned: bool,
 }
 
 impl StudySpec {
-    /// The filter x sensor pairs in table order (filter-major).
-    pub fn pairs(&self) -> Vec<(FilterKind, SensorModel)> {
-        self.filters
-            .iter()
-            .flat_map(|&f| self.sensors.iter().map(move |&s| (f, s)))
-            .collect()
+    /// The rows in table order: filter-major, then sensor, then fixed before planned.
+    pub fn pairs(&self) -> Vec<PairKey> {
+        let mut out = Vec::new();
+        for &filter in &self.filters {
+            for &sensor in &self.sensors {
+                for planned in [false, true] {
+                    if planned && !self.plan {
+                        continue;
+                    }
+                    out.push(PairKey {
+                        filter,
+                        sensor,
+                        planned,
+                    });
+                }
+            }
+        }
+        out
+    }
+}
+
+type ManoeuvreKey = [u64; 4];
+
+/// The closed loop of a study with planning: the planner (its candidate geometry computed
+/// once and shared) and, per planned manoeuvre, the engagement along it (the truth cable and
+/// the trackers' sensor models flown along the plan), cached: every run that chooses the same
+/// manoeuvre reuses it, and the results do not depend on which run computed it first.
+pub struct ClosedLoop {
+    scenario: crate::scenario::Scenario,
+    planner: crate::planner::Planner,
+    /// The engagement along the scenario's own manoeuvre.
+    keep: std::sync::Arc<Engagement>,
+    cache: std::sync::Mutex<std::collections::HashMap<ManoeuvreKey, std::sync::Arc<Engagement>>>,
+}
+
+/// How one planned row of one run went.
+enum Planned {
+    /// The ship flew this engagement's manoeuvre (a plan, or the scenario's own when no
+    /// candidate beat it by the switch margin).
+    Flew(std::sync::Arc<Engagement>),
+    /// No feasible plan, or the tracker failed before the decision: the scenario's own
+    /// manoeuvre, counted as a fallback.
+    Fallback,
+}
+
+impl ClosedLoop {
+    /// The closed loop of a scenario (its `[planner]` table or the defaults).
+    pub fn new(scenario: &crate::scenario::Scenario) -> Result<ClosedLoop> {
+        Ok(ClosedLoop {
+            scenario: scenario.clone(),
+            planner: crate::planner::Planner::from_scenario(scenario)?,
+            keep: std::sync::Arc::new(Engagement::from_scenario(scenario)?),
+            cache: Default::default(),
+        })
+    }
+
+    /// The decision time, s.
+    pub fn decision_time(&self) -> f64 {
+        self.planner.spec().decision_time_s
+    }
+
+    /// The engagement along manoeuvre `m`.
+    fn engagement_for(&self, m: &crate::planner::Manoeuvre) -> Result<std::sync::Arc<Engagement>> {
+        let key = [
+            m.direction as u64,
+            m.new_course_deg.to_bits(),
+            m.rate_deg_per_min.to_bits(),
+            m.start_s.to_bits(),
+        ];
+        if let Some(e) = self
+            .cache
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .get(&key)
+        {
+            return Ok(e.clone());
+        }
+        let schedule = self.planner.schedule_for(m)?;
+        let geometry = crate::sensor::SensorGeometry::new(&self.scenario, &schedule)?;
+        let e = std::sync::Arc::new(Engagement::with_geometry(&self.scenario, geometry)?);
+        Ok(self
+            .cache
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .entry(key)
+            .or_insert(e)
+            .clone())
+    }
+
+    /// Plans for one tracker of one run from its estimate at the decision time.
+    fn plan_for<R: rand::Rng + Clone>(
+        &self,
+        e: &Engagement,
+        draw: &crate::engagement::RunDraw<R>,
+        key: PairKey,
+    ) -> Planned {
+        let t_d = self.decision_time();
+        let Ok(est) = e.estimate_at(draw, key.filter, key.sensor, t_d) else {
+            return Planned::Fallback;
+        };
+        let estimate = crate::planner::Estimate {
+            time_s: t_d,
+            mean: est.mean,
+            cov: est.cov,
+        };
+        let Ok(decision) = self.planner.plan(&estimate) else {
+            return Planned::Fallback;
+        };
+        let margin = self.planner.spec().switch_margin;
+        match decision.plan {
+            // Not enough predicted gain: keep the scenario's manoeuvre.
+            Some(p)
+                if p.reference_bound_m
+                    .is_some_and(|r| p.bound_m > (1.0 - margin) * r) =>
+            {
+                Planned::Flew(self.keep.clone())
+            }
+            Some(p) => match self.engagement_for(&p.manoeuvre) {
+                Ok(ep) => Planned::Flew(ep),
+                Err(_) => Planned::Fallback,
+            },
+            None => Planned::Fallback,
+        }
     }
 }
 
@@ -109,6 +241,9 @@ pub struct PairAccum {
     pub lost: u64,
     /// Runs whose filter failed numerically (a subset of `lost`).
     pub failed: u64,
+    /// Planned rows: runs where no feasible plan was found (or the tracker failed before the
+    /// decision) and the ship kept the scenario's manoeuvre.
+    pub plan_fallbacks: u64,
     /// Per sample.
     pub steps: Vec<StepAccum>,
 }
@@ -163,6 +298,7 @@ impl StudyAccum {
                     runs: 0,
                     lost: 0,
                     failed: 0,
+                    plan_fallbacks: 0,
                     steps: vec![StepAccum::default(); samples],
                 };
                 pairs
@@ -179,6 +315,7 @@ impl StudyAccum {
             a.runs += b.runs;
             a.lost += b.lost;
             a.failed += b.failed;
+            a.plan_fallbacks += b.plan_fallbacks;
             for (x, y) in a.steps.iter_mut().zip(&b.steps) {
                 x.kept += y.kept;
                 x.sq_pos.merge(&y.sq_pos);
@@ -232,42 +369,63 @@ struct RunPair {
     failed: bool,
     /// Final error capped at the threshold, for paired tests.
     capped: f64,
+    /// A planned row that kept the scenario's manoeuvre for want of a plan.
+    fallback: bool,
 }
 
-fn run_one(e: &Engagement, spec: &StudySpec, run: u64) -> Result<(Vec<RunPair>, Vec<StateMatrix>)> {
+fn outcome_pair(out: crate::engagement::PairOutcome, cap: f64, fallback: bool) -> RunPair {
+    match out.metrics {
+        Err(_) => RunPair {
+            kept: None,
+            failed: true,
+            capped: cap,
+            fallback,
+        },
+        Ok(m) => {
+            let fin = m.final_pos_err_m();
+            let capped = if fin.is_finite() { fin.min(cap) } else { cap };
+            let kept = (!m.lost).then(|| {
+                m.samples
+                    .iter()
+                    .map(|s| [s.pos_err_m, s.vel_err_mps, s.nees, s.nis.unwrap_or(0.0)])
+                    .collect()
+            });
+            RunPair {
+                kept,
+                failed: false,
+                capped,
+                fallback,
+            }
+        }
+    }
+}
+
+fn run_one(
+    e: &Engagement,
+    spec: &StudySpec,
+    closed: Option<&ClosedLoop>,
+    run: u64,
+) -> Result<(Vec<RunPair>, Vec<StateMatrix>)> {
     let mut rng = run_rng(spec.seed, run);
     let draw = e.draw(&mut rng)?;
     let info = e.information_terms(&draw)?;
     let cap = e.loss.threshold_m;
-    let pairs = spec
-        .pairs()
-        .into_iter()
-        .map(|(f, s)| {
-            let out = e.evaluate(&draw, f, s);
-            match out.metrics {
-                Err(_) => RunPair {
-                    kept: None,
-                    failed: true,
-                    capped: cap,
-                },
-                Ok(m) => {
-                    let fin = m.final_pos_err_m();
-                    let capped = if fin.is_finite() { fin.min(cap) } else { cap };
-                    let kept = (!m.lost).then(|| {
-                        m.samples
-                            .iter()
-                            .map(|s| [s.pos_err_m, s.vel_err_mps, s.nees, s.nis.unwrap_or(0.0)])
-                            .collect()
-                    });
-                    RunPair {
-                        kept,
-                        failed: false,
-                        capped,
-                    }
+    let mut pairs = Vec::new();
+    for key in spec.pairs() {
+        let pair = match (key.planned, closed) {
+            (true, Some(cl)) => match cl.plan_for(e, &draw, key) {
+                Planned::Flew(ep) => {
+                    let d2 = ep.redraw(&draw);
+                    outcome_pair(ep.evaluate(&d2, key.filter, key.sensor), cap, false)
                 }
-            }
-        })
-        .collect();
+                Planned::Fallback => {
+                    outcome_pair(e.evaluate(&draw, key.filter, key.sensor), cap, true)
+                }
+            },
+            _ => outcome_pair(e.evaluate(&draw, key.filter, key.sensor), cap, false),
+        };
+        pairs.push(pair);
+    }
     Ok((pairs, info))
 }
 
@@ -280,6 +438,7 @@ fn fold(acc: &mut StudyAccum, pairs: Vec<RunPair>, info: &[StateMatrix]) {
     let mut lost = Vec::with_capacity(pairs.len());
     for (pa, rp) in acc.pairs.iter_mut().zip(pairs) {
         pa.runs += 1;
+        pa.plan_fallbacks += u64::from(rp.fallback);
         let representable = rp.kept.as_ref().is_some_and(|k| {
             k.iter().all(|v| {
                 ErrSum::quantize(v[0] * v[0] * v[0] * v[0]).is_some()
@@ -334,11 +493,29 @@ pub fn run_study(
     threads: usize,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<StudyAccum> {
+    run_study_closed(e, spec, None, threads, progress)
+}
+
+/// [`run_study`] with the closed loop of the planned rows (`spec.plan`).
+pub fn run_study_closed(
+    e: &Engagement,
+    spec: &StudySpec,
+    closed: Option<&ClosedLoop>,
+    threads: usize,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<StudyAccum> {
     if spec.runs.is_empty() {
         return Err(Error::invalid(
             "study",
             "runs",
             "a study needs at least one run",
+        ));
+    }
+    if spec.plan && closed.is_none() {
+        return Err(Error::invalid(
+            "study",
+            "plan",
+            "planned rows need the closed loop",
         ));
     }
     let npairs = spec.pairs().len();
@@ -355,7 +532,7 @@ pub fn run_study(
             .try_fold(
                 || StudyAccum::new(npairs, samples),
                 |mut acc, run| {
-                    let (pairs, info) = run_one(e, spec, run)?;
+                    let (pairs, info) = run_one(e, spec, closed, run)?;
                     fold(&mut acc, pairs, &info);
                     let d = done.fetch_add(1, Ordering::Relaxed) + 1;
                     if d % 256 == 0 {

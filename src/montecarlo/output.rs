@@ -80,6 +80,10 @@ pub struct PairSummary {
     pub filter: FilterKind,
     /// Sensor model.
     pub sensor: SensorModel,
+    /// True for the closed-loop row (the ship flew the tracker's plan).
+    pub planned: bool,
+    /// Planned rows: runs that kept the scenario's manoeuvre (no feasible plan).
+    pub plan_fallbacks: u64,
     /// Runs.
     pub runs: u64,
     /// Runs lost.
@@ -122,6 +126,10 @@ pub struct StudyReport {
     pub pairs: Vec<PairSummary>,
 }
 
+fn plan_name(planned: bool) -> &'static str {
+    if planned { "planned" } else { "fixed" }
+}
+
 fn opt(v: Option<f64>) -> String {
     v.map(fmt_f64).unwrap_or_default()
 }
@@ -149,7 +157,8 @@ impl StudyReport {
             .pairs()
             .iter()
             .zip(&accum.pairs)
-            .map(|(&(filter, sensor), pa)| {
+            .map(|(key, pa)| {
+                let (filter, sensor) = (key.filter, key.sensor);
                 let steps: Vec<StepRow> = pa
                     .steps
                     .iter()
@@ -203,6 +212,8 @@ impl StudyReport {
                 PairSummary {
                     filter,
                     sensor,
+                    planned: key.planned,
+                    plan_fallbacks: pa.plan_fallbacks,
                     runs: pa.runs,
                     runs_lost: pa.lost,
                     runs_failed: pa.failed,
@@ -227,12 +238,12 @@ impl StudyReport {
     /// `per_step.csv`.
     pub fn per_step_csv(&self) -> String {
         let mut o = PER_STEP_COLUMNS.join(",");
-        o.push_str(",mse_pos_m2,sd_sq_pos_m2,pcrlb_vel_mps\n");
+        o.push_str(",mse_pos_m2,sd_sq_pos_m2,pcrlb_vel_mps,plan\n");
         for p in &self.pairs {
             for s in &p.steps {
                 let _ = writeln!(
                     o,
-                    "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                    "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                     p.filter.name(),
                     p.sensor.name(),
                     s.step,
@@ -246,6 +257,7 @@ impl StudyReport {
                     opt(s.mse_pos_m2),
                     opt(s.sd_sq_pos_m2),
                     fmt_f64(s.pcrlb_vel_mps),
+                    plan_name(p.planned),
                 );
             }
         }
@@ -255,12 +267,14 @@ impl StudyReport {
     /// `summary.csv`.
     pub fn summary_csv(&self) -> String {
         let mut o = SUMMARY_COLUMNS.join(",");
-        o.push_str(",anees_lo,anees_hi,rmse_over_pcrlb,se_final_rmse_pos_m,runs_failed\n");
+        o.push_str(
+            ",anees_lo,anees_hi,rmse_over_pcrlb,se_final_rmse_pos_m,runs_failed,plan,plan_fallbacks\n",
+        );
         for p in &self.pairs {
             let ratio = p.final_rmse_pos_m.map(|r| r / p.final_pcrlb_pos_m);
             let _ = writeln!(
                 o,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 p.filter.name(),
                 p.sensor.name(),
                 p.runs,
@@ -275,6 +289,8 @@ impl StudyReport {
                 opt(ratio),
                 opt(p.se_final_rmse_pos_m),
                 p.runs_failed,
+                plan_name(p.planned),
+                p.plan_fallbacks,
             );
         }
         o
@@ -344,11 +360,21 @@ pub fn mcnemar_one_sided(a: u64, b: u64) -> f64 {
 }
 
 impl StudyReport {
-    /// Index of a pair by names.
+    /// Index of a pair (its fixed-manoeuvre row) by names.
     pub fn pair_index(&self, filter: FilterKind, sensor: SensorModel) -> Option<usize> {
+        self.pair_index_plan(filter, sensor, false)
+    }
+
+    /// Index of a pair's fixed (`planned = false`) or closed-loop row.
+    pub fn pair_index_plan(
+        &self,
+        filter: FilterKind,
+        sensor: SensorModel,
+        planned: bool,
+    ) -> Option<usize> {
         self.pairs
             .iter()
-            .position(|p| p.filter == filter && p.sensor == sensor)
+            .position(|p| p.filter == filter && p.sensor == sensor && p.planned == planned)
     }
 }
 
@@ -384,11 +410,16 @@ pub fn summary_table(r: &StudyReport) -> String {
     );
     for p in &r.pairs {
         let f = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.1} m"));
+        let sensor = if p.planned {
+            format!("{}+plan", p.sensor.name())
+        } else {
+            p.sensor.name().to_string()
+        };
         let _ = writeln!(
             o,
             "{:<6} {:<6} {:>7} {:>7.1} {:>12} {:>11} {:>10.1} m {:>11} {:>25}",
             p.filter.name(),
-            p.sensor.name(),
+            sensor,
             p.runs,
             p.track_loss_pct(),
             f(p.final_rmse_pos_m),
@@ -433,6 +464,38 @@ pub fn summary_table(r: &StudyReport) -> String {
             }
         }
     }
+    // Planned against fixed manoeuvre, per filter and sensor model.
+    for &f in &r.spec.filters {
+        for &sn in &r.spec.sensors {
+            let (Some(ip), Some(ix)) = (
+                r.pair_index_plan(f, sn, true),
+                r.pair_index_plan(f, sn, false),
+            ) else {
+                continue;
+            };
+            if let Some(c) = r.paired(ip, ix) {
+                let rmse = |i: usize| r.pairs[i].final_rmse_pos_m.unwrap_or(f64::NAN);
+                lines.push(format!(
+                    "  {}/{}: planned vs the scenario's manoeuvre: final RMSE {:.1} m vs {:.1} m \
+                     ({:+.1} %), mean(e^2 - e^2) = {:.0} m^2 +/- {:.0} (p = {:.1e}); lost only \
+                     when planned: {}, only when fixed: {} (McNemar p = {:.1e}); {} runs kept \
+                     the scenario's manoeuvre (no feasible plan)",
+                    f.name(),
+                    sn.name(),
+                    rmse(ip),
+                    rmse(ix),
+                    100.0 * (rmse(ip) / rmse(ix) - 1.0),
+                    c.mean_d_m2,
+                    c.se_d_m2,
+                    c.p_error,
+                    c.a_only_lost,
+                    c.b_only_lost,
+                    c.p_loss,
+                    r.pairs[ip].plan_fallbacks,
+                ));
+            }
+        }
+    }
     if !lines.is_empty() {
         let _ = writeln!(
             o,
@@ -462,6 +525,9 @@ pub struct StudyFile {
     pub filters: Vec<String>,
     /// Sensor models, in table order.
     pub sensors: Vec<String>,
+    /// Closed-loop planned rows included.
+    #[serde(default)]
+    pub plan: bool,
     /// The exact sums.
     pub sums: SumsFile,
     /// The resolved scenario (every default filled in).
@@ -492,6 +558,9 @@ pub struct PairFile {
     pub lost: u64,
     /// Failed.
     pub failed: u64,
+    /// Planned rows that kept the scenario's manoeuvre.
+    #[serde(default)]
+    pub plan_fallbacks: u64,
     /// Per sample: kept.
     pub kept: Vec<u64>,
     /// Per sample sums, in order sq_pos, quad_pos, sq_vel, nees, nis.
@@ -518,6 +587,7 @@ impl StudyFile {
                 .iter()
                 .map(|s| s.name().to_string())
                 .collect(),
+            plan: r.spec.plan,
             sums: SumsFile {
                 runs: a.runs,
                 pairs: a
@@ -527,6 +597,7 @@ impl StudyFile {
                         runs: p.runs,
                         lost: p.lost,
                         failed: p.failed,
+                        plan_fallbacks: p.plan_fallbacks,
                         kept: p.steps.iter().map(|s| s.kept).collect(),
                         sums: p
                             .steps
@@ -587,6 +658,7 @@ impl StudyFile {
             runs: self.run_start..self.run_end,
             filters,
             sensors,
+            plan: self.plan,
         })
     }
 
@@ -599,7 +671,7 @@ impl StudyFile {
             )
         };
         let int = |s: &String, field: &str| s.parse::<i128>().map_err(|_| bad(field));
-        let npairs = self.filters.len() * self.sensors.len();
+        let npairs = self.filters.len() * self.sensors.len() * if self.plan { 2 } else { 1 };
         let s = &self.sums;
         if s.pairs.len() != npairs
             || s.info.len() != samples
@@ -616,6 +688,7 @@ impl StudyFile {
             pa.runs = pf.runs;
             pa.lost = pf.lost;
             pa.failed = pf.failed;
+            pa.plan_fallbacks = pf.plan_fallbacks;
             for ((st, &kept), sums) in pa.steps.iter_mut().zip(&pf.kept).zip(&pf.sums) {
                 if sums.len() != 5 {
                     return Err(bad("pairs.sums"));
@@ -721,7 +794,7 @@ pub fn merge_dirs(dirs: &[PathBuf]) -> Result<(StudyReport, Engagement)> {
         if f.seed != first.seed {
             return Err(differ("seed"));
         }
-        if f.filters != first.filters || f.sensors != first.sensors {
+        if f.filters != first.filters || f.sensors != first.sensors || f.plan != first.plan {
             return Err(differ("filter/sensor list"));
         }
         if f.crate_version != first.crate_version {

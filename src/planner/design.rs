@@ -376,8 +376,8 @@ pub fn relaxed_design_all(
                 if c.is_finite() { 1.0 / c.sqrt() } else { 1.0 }
             };
             match objective.aggregate() {
-                Aggregate::Average => (0..nh).map(c).collect(),
                 Aggregate::WorstCase => vec![c(0); nh],
+                _ => (0..nh).map(c).collect(),
             }
         }
     };
@@ -400,7 +400,7 @@ pub fn relaxed_design_all(
         }
         w.iter_mut().for_each(|v| *v /= s);
         let value = mixture_value(objective, increments, &w);
-        let gap = if objective.aggregate() == Aggregate::Average {
+        let gap = if objective.aggregate() != Aggregate::WorstCase {
             optimality_gap(objective, increments, &w)
         } else {
             f64::NAN

@@ -165,12 +165,28 @@ pub struct Planner {
     simulation_end: f64,
     sea_room: Option<SeaRoom>,
     symmetry: bool,
+    /// The estimate-independent geometry of the decision, computed on first use and shared
+    /// by clones (a closed-loop study plans thousands of times from the same ship state).
+    geometry: std::sync::Arc<std::sync::Mutex<Option<std::sync::Arc<Geometry>>>>,
+}
+
+/// What does not depend on the estimate: the ship and the planning chain at the decision
+/// time, and every candidate's schedule and array samples (the cable integrations, the
+/// expensive part of a plan).
+#[derive(Debug)]
+struct Geometry {
+    times: Vec<f64>,
+    y_d: Option<Vec<f64>>,
+    sensor_d: Vector2<f64>,
+    /// Course-change index, manoeuvre, schedule, array samples (None: integration failed).
+    grid: Vec<(usize, Manoeuvre, Schedule, Option<Vec<ArraySample>>)>,
+    reference: Option<Vec<ArraySample>>,
+    canonical: bool,
 }
 
 /// What [`Planner::evaluate`] sets up once per decision.
 struct Setup {
     times: Vec<f64>,
-    ship_d: crate::ship::ShipState,
     y_d: Option<Vec<f64>>,
     obj: Objective,
     hyps: Vec<Hypothesis>,
@@ -344,6 +360,7 @@ impl Planner {
             sea_room,
             spec,
             symmetry: true,
+            geometry: Default::default(),
         })
     }
 
@@ -351,6 +368,7 @@ impl Planner {
     /// every candidate is integrated directly (slower; for checks).
     pub fn with_symmetry(mut self, allowed: bool) -> Planner {
         self.symmetry = allowed;
+        self.geometry = Default::default();
         self
     }
 
@@ -573,6 +591,8 @@ impl Planner {
         let weights: Vec<f64> = hyps.iter().map(|h| h.weight).collect();
         let aggregate = if self.spec.worst_case {
             Aggregate::WorstCase
+        } else if self.spec.geometric_mean {
+            Aggregate::GeometricMean
         } else {
             Aggregate::Average
         };
@@ -611,32 +631,11 @@ impl Planner {
 
     fn setup(&self, est: &Estimate) -> Result<Setup> {
         self.check_estimate(est)?;
-        let t_d = self.decision_time();
-        let ship_d = self.prefix_schedule.state(t_d);
-        let t0 = self.sample_times[0].min(0.0);
-        let y_d = if self.mount == SensorMount::Towed {
-            Some(state_at(
-                &self.chain,
-                &self.prefix_schedule,
-                t0,
-                t_d,
-                &self.integrator,
-            )?)
-        } else {
-            None
-        };
-        let sensor_d = match &y_d {
-            Some(y) => {
-                let nodes = self.chain.nodes(ship_d.pos, &y[..self.chain.len()]);
-                self.chain.array_pose(&nodes).cg
-            }
-            None => ship_d.pos,
-        };
-        let (obj, hyps) = self.objective_and_hypotheses_at(est, sensor_d)?;
+        let g = self.geometry()?;
+        let (obj, hyps) = self.objective_and_hypotheses_at(est, g.sensor_d)?;
         Ok(Setup {
-            times: self.remaining_times(),
-            ship_d,
-            y_d,
+            times: g.times.clone(),
+            y_d: g.y_d.clone(),
             obj,
             hyps,
         })
@@ -670,15 +669,84 @@ impl Planner {
     /// Evaluates every candidate of the grid (and the scenario's own schedule) from the
     /// tracker's estimate at the decision time.
     pub fn evaluate(&self, est: &Estimate) -> Result<CandidateSet> {
-        let setup = self.setup(est)?;
-        let Setup {
-            times,
-            ship_d,
-            y_d,
-            obj,
-            hyps,
-        } = &setup;
+        self.check_estimate(est)?;
+        let g = self.geometry()?;
+        let (obj, hyps) = self.objective_and_hypotheses_at(est, g.sensor_d)?;
+        let deltas = self.course_changes();
+        let candidates: Vec<Candidate> = g
+            .grid
+            .par_iter()
+            .map(|(di, m, schedule, samples)| {
+                let (evaluation, violation) = match self.evaluation(samples.clone(), &obj, &hyps) {
+                    Some(e) => {
+                        let v = self.violation(schedule, m.rate_deg_per_min, est);
+                        (e, v)
+                    }
+                    None => (
+                        Evaluation {
+                            samples: Vec::new(),
+                            information: Vec::new(),
+                            value: f64::INFINITY,
+                            bound_m: f64::INFINITY,
+                        },
+                        Some(Violation::Cable),
+                    ),
+                };
+                Candidate {
+                    manoeuvre: *m,
+                    course_change_deg: deltas[*di],
+                    schedule: schedule.clone(),
+                    evaluation,
+                    violation,
+                }
+            })
+            .collect();
+        let reference = self.evaluation(g.reference.clone(), &obj, &hyps);
+        Ok(CandidateSet {
+            objective: obj,
+            hypotheses: hyps,
+            candidates,
+            reference,
+            decision_time_s: self.decision_time(),
+            end_time_s: self.end_time(),
+            canonical: g.canonical,
+        })
+    }
+
+    /// The estimate-independent geometry, computed once.
+    fn geometry(&self) -> Result<std::sync::Arc<Geometry>> {
+        let mut slot = self.geometry.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(g) = slot.as_ref() {
+            return Ok(g.clone());
+        }
+        let g = std::sync::Arc::new(self.compute_geometry()?);
+        *slot = Some(g.clone());
+        Ok(g)
+    }
+
+    fn compute_geometry(&self) -> Result<Geometry> {
         let t_d = self.decision_time();
+        let ship_d = self.prefix_schedule.state(t_d);
+        let t0 = self.sample_times[0].min(0.0);
+        let y_d = if self.mount == SensorMount::Towed {
+            Some(state_at(
+                &self.chain,
+                &self.prefix_schedule,
+                t0,
+                t_d,
+                &self.integrator,
+            )?)
+        } else {
+            None
+        };
+        let sensor_d = match &y_d {
+            Some(y) => {
+                let nodes = self.chain.nodes(ship_d.pos, &y[..self.chain.len()]);
+                self.chain.array_pose(&nodes).cg
+            }
+            None => ship_d.pos,
+        };
+        let times = self.remaining_times();
         let course = ship_d.course_math();
         let course_deg = units::math_rad_to_nautical_deg(course);
         let towed = y_d.is_some();
@@ -730,60 +798,44 @@ impl Planner {
                 taus,
             )
         });
-        let candidates: Vec<Candidate> = grid
-            .par_iter()
-            .map(|&(di, ri, m)| -> Result<Candidate> {
-                let schedule = self.schedule_for(&m)?;
-                let samples = match &canon {
-                    Some(c) => c.samples(
-                        ri,
-                        di,
-                        &Placement {
-                            direction: m.direction,
-                            start: m.start_s,
-                            p_start: schedule.state(m.start_s).pos,
-                            course,
-                        },
-                        times,
-                    ),
-                    None => self.direct(&setup, &schedule).ok(),
-                };
-                let (evaluation, violation) = match self.evaluation(samples, obj, hyps) {
-                    Some(e) => {
-                        let v = self.violation(&schedule, m.rate_deg_per_min, est);
-                        (e, v)
-                    }
-                    None => (
-                        Evaluation {
-                            samples: Vec::new(),
-                            information: Vec::new(),
-                            value: f64::INFINITY,
-                            bound_m: f64::INFINITY,
-                        },
-                        Some(Violation::Cable),
-                    ),
-                };
-                Ok(Candidate {
-                    manoeuvre: m,
-                    course_change_deg: deltas[di],
-                    schedule,
-                    evaluation,
-                    violation,
-                })
-            })
-            .collect::<Result<_>>()?;
-
-        let reference = {
-            let samples = self.direct(&setup, &self.scenario_schedule).ok();
-            self.evaluation(samples, obj, hyps)
+        let direct = |schedule: &Schedule| -> Option<Vec<ArraySample>> {
+            match &y_d {
+                None => Some(hull_samples(schedule, &times)),
+                Some(y) => {
+                    direct_samples(&self.chain, schedule, t_d, y, &times, &self.integrator).ok()
+                }
+            }
         };
-        Ok(CandidateSet {
-            objective: obj.clone(),
-            hypotheses: hyps.clone(),
-            candidates,
+        let grid = grid
+            .par_iter()
+            .map(
+                |&(di, ri, m)| -> Result<(usize, Manoeuvre, Schedule, Option<Vec<ArraySample>>)> {
+                    let schedule = self.schedule_for(&m)?;
+                    let samples = match &canon {
+                        Some(c) => c.samples(
+                            ri,
+                            di,
+                            &Placement {
+                                direction: m.direction,
+                                start: m.start_s,
+                                p_start: schedule.state(m.start_s).pos,
+                                course,
+                            },
+                            &times,
+                        ),
+                        None => direct(&schedule),
+                    };
+                    Ok((di, m, schedule, samples))
+                },
+            )
+            .collect::<Result<_>>()?;
+        let reference = direct(&self.scenario_schedule);
+        Ok(Geometry {
+            times,
+            y_d,
+            sensor_d,
+            grid,
             reference,
-            decision_time_s: t_d,
-            end_time_s: self.end_time(),
             canonical,
         })
     }

@@ -287,6 +287,11 @@ pub enum Aggregate {
     Average,
     /// The worst hypothesis.
     WorstCase,
+    /// The weighted geometric mean of the A-criterion, `exp(sum w_i ln v_i)`: each
+    /// hypothesis counts by its relative gain, so the far-range hypotheses (whose bounds are
+    /// largest) do not dominate the choice. For the D-criterion, already a logarithm, it is
+    /// the weighted mean; the relaxed designs treat it as [`Aggregate::Average`].
+    GeometricMean,
 }
 
 /// The criterion of a planning problem: the scaled prior, the end-position selector, the
@@ -399,9 +404,14 @@ impl Objective {
     }
 
     fn combine(&self, per_hyp: impl Iterator<Item = f64>) -> f64 {
-        match self.aggregate {
-            Aggregate::Average => per_hyp.zip(&self.weights).map(|(v, w)| v * w).sum(),
-            Aggregate::WorstCase => per_hyp.fold(f64::NEG_INFINITY, f64::max),
+        match (self.aggregate, self.criterion) {
+            (Aggregate::WorstCase, _) => per_hyp.fold(f64::NEG_INFINITY, f64::max),
+            (Aggregate::GeometricMean, Criterion::A) => per_hyp
+                .zip(&self.weights)
+                .map(|(v, w)| w * v.ln())
+                .sum::<f64>()
+                .exp(),
+            _ => per_hyp.zip(&self.weights).map(|(v, w)| v * w).sum(),
         }
     }
 
