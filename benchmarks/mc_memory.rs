@@ -27,6 +27,7 @@ fn study(runs: u64) {
         runs: 0..runs,
         filters: vec![FilterKind::Ekf, FilterKind::Ukf],
         sensors: SensorModel::ALL.to_vec(),
+        plan: false,
     };
     let acc = run_study(&e, &spec, 0, &|_| {}).unwrap();
     let r = StudyReport::new(&e, &sc, &spec, acc).unwrap();

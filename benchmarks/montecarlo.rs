@@ -26,6 +26,7 @@ fn default_study(c: &mut Criterion) {
                     runs: 0..runs,
                     filters: vec![FilterKind::Ekf, FilterKind::Ukf],
                     sensors: SensorModel::ALL.to_vec(),
+                    plan: false,
                 };
                 let acc = run_study(&e, &spec, 0, &|_| {}).unwrap();
                 let r = StudyReport::new(&e, &sc, &spec, acc).unwrap();

@@ -14,6 +14,15 @@ use towed_tma::scenario::Scenario;
 use towed_tma::sensor::{SensorModel, model_poses};
 use towed_tma::units;
 
+/// The paper scenario with the planner's default settings (decision at 12 min, before the
+/// turn): the planner's own checks are made on this decision; `scenarios/paper.toml` itself
+/// decides at 18 min (see its `[planner]` table).
+fn paper_12min() -> Scenario {
+    let mut sc = Scenario::paper();
+    sc.planner = None;
+    sc
+}
+
 /// A tracker-like estimate at 720 s (the literature's prior formulas at the true bearing,
 /// 2 km range uncertainty), as in `tests/planner.rs`.
 fn estimate(sc: &Scenario) -> Estimate {
@@ -48,7 +57,7 @@ fn estimate(sc: &Scenario) -> Estimate {
 }
 
 fn plans(c: &mut Criterion) {
-    let sc = Scenario::paper();
+    let sc = paper_12min();
     let est = estimate(&sc);
     let mut g = c.benchmark_group("paper_plan_at_720s");
     g.sample_size(20);

@@ -55,6 +55,11 @@ enum Command {
     /// Merge the output directories of shards of one study into what the unsharded study
     /// gives.
     Merge(MergeArgs),
+    /// Choose the ship's manoeuvre at a decision time from a tracker's estimate (one
+    /// simulated run up to then): turn direction, new course (nautical degrees), turn rate
+    /// (deg/min) and start time, minimising the predicted position-error bound (metres) at
+    /// the end of the engagement, beside the bound of the scenario's own manoeuvre.
+    Plan(PlanArgs),
     /// Compare two simulate-style CSVs (columns t_s, array_cg_x_m, array_cg_y_m, optionally
     /// array_heading_deg) at their common times: the largest and RMS distance between the
     /// array CGs (metres) and the largest heading difference (degrees).
@@ -220,6 +225,47 @@ struct MergeArgs {
     /// Output directory.
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum CriterionArg {
+    /// A-optimal on the end-time position block (the bound RMSE is measured against).
+    A,
+    /// D-optimal (log det of the information).
+    D,
+}
+
+#[derive(Args, Debug)]
+struct PlanArgs {
+    #[command(flatten)]
+    scenario: ScenarioArg,
+    /// Decision time, minutes (default: the scenario's planner.decision_time_s).
+    #[arg(long, value_name = "MINUTES", value_parser = nonneg_f64)]
+    at: Option<f64>,
+    /// Design criterion.
+    #[arg(long, value_enum)]
+    criterion: Option<CriterionArg>,
+    /// The ship's largest turn rate, degrees per minute.
+    #[arg(long, value_name = "DEG_PER_MIN", value_parser = positive_f64)]
+    max_turn_rate: Option<f64>,
+    /// Minimum range to the estimated target, metres.
+    #[arg(long, value_name = "R", value_parser = nonneg_f64)]
+    keep_out_m: Option<f64>,
+    /// Study seed of the run whose bearings the tracker has seen.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Run index within the study.
+    #[arg(long, default_value_t = 0)]
+    run: u64,
+    /// The tracker whose estimate is used.
+    #[arg(long, value_enum, default_value = "ukf")]
+    filter: FilterArg,
+    /// The sensor-position model that tracker is told.
+    #[arg(long, value_enum, default_value = "cable")]
+    sensor: SensorArg,
+    /// Write the scenario with the chosen plan as its ship schedule ([[ship.legs]]) here.
+    #[arg(long, value_name = "FILE")]
+    write_scenario: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
@@ -575,6 +621,144 @@ fn merge(a: &MergeArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn plan(a: &PlanArgs) -> anyhow::Result<()> {
+    use towed_tma::engagement::{Engagement, FilterKind, run_rng};
+    use towed_tma::planner::{Estimate, Outcome, Planner};
+    use towed_tma::sensor::SensorModel;
+    let mut sc = load_scenario(&a.scenario)?;
+    let mut spec = sc.planner_spec();
+    if let Some(m) = a.at {
+        spec.decision_time_s = m * 60.0;
+    }
+    if let Some(c) = a.criterion {
+        spec.criterion = match c {
+            CriterionArg::A => towed_tma::planner::Criterion::A,
+            CriterionArg::D => towed_tma::planner::Criterion::D,
+        };
+    }
+    if let Some(r) = a.max_turn_rate {
+        spec.max_turn_rate_deg_per_min = r;
+    }
+    if let Some(k) = a.keep_out_m {
+        spec.keep_out_m = k;
+    }
+    sc.planner = Some(spec.clone());
+    sc.source.name = format!(
+        "{} (with the command line's planner settings)",
+        sc.source.name
+    );
+    sc.validate()?;
+    let filter = match a.filter {
+        FilterArg::Ekf => FilterKind::Ekf,
+        FilterArg::Ukf => FilterKind::Ukf,
+        FilterArg::Ckf => FilterKind::Ckf,
+    };
+    let sensor = match a.sensor {
+        SensorArg::Ship => SensorModel::Ship,
+        SensorArg::Wake => SensorModel::Wake,
+        SensorArg::Cable => SensorModel::Cable,
+        SensorArg::Recorded => {
+            return Err(Error::invalid(
+                "command line",
+                "--sensor",
+                "plan simulates its run: use ship, wake or cable",
+            )
+            .into());
+        }
+    };
+    let planner = Planner::from_scenario(&sc)?;
+    let e = Engagement::from_scenario(&sc)?;
+    let draw = e.draw(&mut run_rng(a.seed, a.run))?;
+    let t_d = spec.decision_time_s;
+    let est = e.estimate_at(&draw, filter, sensor, t_d)?;
+    let decision = planner.plan(&Estimate {
+        time_s: t_d,
+        mean: est.mean,
+        cov: est.cov,
+    })?;
+    let k_d = e
+        .times
+        .partition_point(|&t| t <= t_d + 1e-9)
+        .saturating_sub(1);
+    let s_d = e.geometry.poses(sensor)[k_d].position;
+    let d = est.position() - s_d;
+    let sd_r = {
+        let u = d / d.norm();
+        let c = est.cov.fixed_view::<2, 2>(0, 0);
+        u.dot(&(c * u)).sqrt()
+    };
+    println!(
+        "Decision at t = {:.1} min from the {} told the {} model (run {} of seed {}): target estimated at \
+         range {:.2} km (sd {:.2} km), bearing {:.1} deg from the assumed sensor",
+        t_d / 60.0,
+        filter.name().to_uppercase(),
+        sensor.name(),
+        a.run,
+        a.seed,
+        d.norm() / 1000.0,
+        sd_r / 1000.0,
+        units::math_rad_to_nautical_deg(d.y.atan2(d.x)),
+    );
+    let r = &decision.rejected;
+    println!(
+        "Candidates: {} evaluated, {} feasible (rejected: turn rate {}, keep-out {}, sea room {}, cable {})",
+        decision.candidates, decision.feasible, r.turn_rate, r.keep_out, r.sea_room, r.cable
+    );
+    let Some(p) = decision.plan else {
+        let what = match decision.outcome {
+            Outcome::Infeasible => "no candidate satisfies every constraint",
+            _ => "the planner did not converge",
+        };
+        return Err(anyhow::anyhow!(
+            "plan: {what}; the ship should keep the scenario's manoeuvre"
+        ));
+    };
+    let m = p.manoeuvre;
+    let keep = !p.improves_on_reference(spec.switch_margin);
+    println!(
+        "Chosen: turn to {} to {:.1} deg at {:.1} deg/min, starting at t = {:.1} min{}",
+        match m.direction {
+            towed_tma::ship::TurnDirection::Port => "port",
+            towed_tma::ship::TurnDirection::Starboard => "starboard",
+            towed_tma::ship::TurnDirection::Shortest => "the shorter side",
+        },
+        m.new_course_deg,
+        m.rate_deg_per_min,
+        m.start_s / 60.0,
+        if keep {
+            format!(
+                " -- predicted no better than the scenario's own manoeuvre (switch margin {:.0} %): keep the scenario's",
+                100.0 * spec.switch_margin
+            )
+        } else {
+            String::new()
+        }
+    );
+    println!(
+        "Predicted position-error bound at t = {:.1} min: {:.1} m ({} criterion); the scenario's own \
+         manoeuvre: {}; no further bearings: {:.1} m",
+        p.end_time_s / 60.0,
+        p.bound_m,
+        p.criterion.name().to_uppercase(),
+        p.reference_bound_m
+            .map_or("-".to_string(), |b| format!("{b:.1} m")),
+        p.prior_bound_m
+    );
+    if let Some(path) = &a.write_scenario {
+        let mut out = sc.clone();
+        if !keep {
+            out.ship.legs = p.legs().to_vec();
+        }
+        out.validate()?;
+        csvio::write_atomic(path, out.to_toml().as_bytes())?;
+        eprintln!(
+            "plan: wrote the scenario with the chosen schedule to {}",
+            path.display()
+        );
+    }
+    Ok(())
+}
+
 fn compare(a: &CompareArgs) -> anyhow::Result<()> {
     let ca = report::ArrayPath::from_csv_path(&a.a)?;
     let cb = report::ArrayPath::from_csv_path(&a.b)?;
@@ -648,6 +832,7 @@ fn main() -> ExitCode {
         Command::Measure(a) => measure(a),
         Command::Track(a) => track(a),
         Command::Mc(a) => mc(a),
+        Command::Plan(a) => plan(a),
         Command::Merge(a) => merge(a),
         Command::Plot(c) => plot(c),
     };

@@ -37,6 +37,7 @@ fn study(sc: &Scenario, seed: u64, runs: u64, filters: &[FilterKind]) -> StudyRe
         runs: 0..runs,
         filters: filters.to_vec(),
         sensors: SensorModel::ALL.to_vec(),
+        plan: false,
     };
     let acc = run_study(&e, &spec, 0, &|_| {}).unwrap();
     StudyReport::new(&e, sc, &spec, acc).unwrap()

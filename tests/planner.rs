@@ -22,6 +22,15 @@ use towed_tma::sensor::{SensorModel, model_poses};
 use towed_tma::ship::{Schedule, Trajectory, TurnDirection};
 use towed_tma::units;
 
+/// The paper scenario with the planner's default settings (decision at 12 min, before the
+/// turn): the planner's own checks are made on this decision; `scenarios/paper.toml` itself
+/// decides at 18 min (see its `[planner]` table).
+fn paper_12min() -> Scenario {
+    let mut sc = Scenario::paper();
+    sc.planner = None;
+    sc
+}
+
 // ----------------------------------------------------------------------------------------
 // Fixtures
 
@@ -246,7 +255,7 @@ fn relaxed_designs_match_a_grid_over_the_simplex() {
 
 #[test]
 fn column_generation_matches_the_full_program_on_the_paper_candidates() {
-    let sc = Scenario::paper();
+    let sc = paper_12min();
     let est = paper_estimate(&sc, 720.0);
     for criterion in [Criterion::A, Criterion::D] {
         let pl = planner_with(&sc, |s| s.criterion = criterion);
@@ -293,7 +302,7 @@ fn receding_horizon_qp_matches_enumeration_of_its_box() {
     // One QP of the iteration (the paper at the held course, H = 10, trust region = the
     // turn-rate box) against the 3^10 corners and centre points of the box: for a convex
     // QP every grid point that is feasible is no better than the optimum.
-    let sc = Scenario::paper();
+    let sc = paper_12min();
     let est = paper_estimate(&sc, 720.0);
     let pl = Planner::from_scenario(&sc).unwrap();
     let settings = RhcSettings {
@@ -334,7 +343,7 @@ fn sequential_convex_program_beats_a_coarse_heading_grid() {
     // The nonlinear problem (merit F over H = 10 increments) enumerated on the coarse grid
     // delta_k in {-max, 0, +max}: the SCP's converged plan is at least as good as the best
     // feasible grid profile.
-    let sc = Scenario::paper();
+    let sc = paper_12min();
     let est = paper_estimate(&sc, 720.0);
     let pl = Planner::from_scenario(&sc).unwrap();
     let settings = RhcSettings {
@@ -393,7 +402,7 @@ fn sequential_convex_program_beats_a_coarse_heading_grid() {
 
 #[test]
 fn infeasible_constraint_sets_are_reported_as_infeasible() {
-    let sc = Scenario::paper();
+    let sc = paper_12min();
     let est = paper_estimate(&sc, 720.0);
     let ship = sc.schedule().unwrap().state(720.0).pos;
     let range_now = (ship - Vector2::new(est.mean[0], est.mean[1])).norm();
@@ -479,7 +488,7 @@ fn random_case(
     room: Option<(f64, f64, f64, f64, f64)>,
     max_rate: f64,
 ) -> (Scenario, PlannerSpec, Estimate) {
-    let sc = Scenario::paper();
+    let sc = paper_12min();
     let ship = sc.schedule().unwrap();
     let p_d = ship.state(t_d).pos;
     let sensor = p_d - units::unit(ship.state(t_d).course_math()) * 850.0;
@@ -618,7 +627,7 @@ fn a_and_d_optimal_criteria_can_pick_different_candidates() {
     assert!((a.bound_m(&incs[0]) - 2f64.sqrt()).abs() < 1e-12);
 
     // And on the paper engagement with a tracker-like estimate.
-    let sc = Scenario::paper();
+    let sc = paper_12min();
     let est = paper_estimate(&sc, 720.0);
     let pa = planner_with(&sc, |s| s.criterion = Criterion::A)
         .plan(&est)
@@ -639,7 +648,7 @@ fn a_and_d_optimal_criteria_can_pick_different_candidates() {
 
 #[test]
 fn paper_plan_is_no_worse_than_the_scenarios_own_turn() {
-    let sc = Scenario::paper();
+    let sc = paper_12min();
     let est = paper_estimate(&sc, 720.0);
     let pl = Planner::from_scenario(&sc).unwrap();
     let set = pl.evaluate(&est).unwrap();
@@ -691,7 +700,7 @@ fn paper_plan_is_no_worse_than_the_scenarios_own_turn() {
 
 #[test]
 fn symmetry_shortcut_matches_direct_integration() {
-    let sc = Scenario::paper();
+    let sc = paper_12min();
     let est = paper_estimate(&sc, 720.0);
     let small = |s: &mut PlannerSpec| {
         s.course_step_deg = 60.0;
@@ -731,7 +740,7 @@ fn symmetry_shortcut_matches_direct_integration() {
 fn coarse_planning_model_against_the_trackers_own() {
     // What the default planning discretisation (4 + 3 links) costs against the tracker's
     // 20 + 6 links, over every feasible candidate of the paper decision.
-    let sc = Scenario::paper();
+    let sc = paper_12min();
     let est = paper_estimate(&sc, 720.0);
     let coarse = Planner::from_scenario(&sc).unwrap();
     let fine = planner_with(&sc, |s| {
@@ -774,7 +783,7 @@ fn coarse_planning_model_against_the_trackers_own() {
 
 #[test]
 fn legs_before_cuts_a_turn_in_progress() {
-    let sc = Scenario::paper();
+    let sc = paper_12min();
     // The paper's turn runs 720..960 s from 140 to 20 deg to port at 30 deg/min.
     let legs = legs_before(140.0, &sc.ship.legs, 840.0);
     assert_eq!(legs.len(), 2);
@@ -814,7 +823,7 @@ fn legs_before_cuts_a_turn_in_progress() {
 
 #[test]
 fn the_estimate_must_be_at_the_decision_time() {
-    let sc = Scenario::paper();
+    let sc = paper_12min();
     let mut est = paper_estimate(&sc, 720.0);
     est.time_s = 700.0;
     let e = Planner::from_scenario(&sc).unwrap().plan(&est).unwrap_err();
@@ -828,7 +837,7 @@ fn the_estimate_must_be_at_the_decision_time() {
 #[test]
 fn hull_mounted_sensor_plans_without_a_cable() {
     let sc = Scenario::from_path(std::path::Path::new("scenarios/hull-benchmark.toml")).unwrap();
-    let est = paper_estimate(&Scenario::paper(), 720.0);
+    let est = paper_estimate(&paper_12min(), 720.0);
     let d = Planner::from_scenario(&sc).unwrap().plan(&est).unwrap();
     let plan = d.plan.unwrap();
     assert!(plan.bound_m <= plan.reference_bound_m.unwrap() * (1.0 + 1e-9));
@@ -839,7 +848,7 @@ fn planner_table_parses_validates_and_round_trips() {
     let text = format!(
         "{}\n[planner]\ndecision_time_s = 600.0\nkeep_out_m = 800.0\ncriterion = \"d\"\n\
          sea_room_m = [[-9000.0, -9000.0], [9000.0, -9000.0], [9000.0, 9000.0], [-9000.0, 9000.0]]\n",
-        towed_tma::scenario::PAPER_TOML
+        include_str!("../scenarios/hull-benchmark.toml")
     );
     let sc = Scenario::from_toml_str(&text, "test.toml").unwrap();
     let p = sc.planner_spec();
@@ -849,7 +858,7 @@ fn planner_table_parses_validates_and_round_trips() {
     assert_eq!(p.sea_room_m.as_ref().unwrap().len(), 4);
     let again = Scenario::from_toml_str(&sc.to_toml(), "again.toml").unwrap();
     assert_eq!(again.planner, sc.planner);
-    assert_eq!(Scenario::paper().planner_spec(), PlannerSpec::default());
+    assert_eq!(paper_12min().planner_spec(), PlannerSpec::default());
     for (bad, field, needle) in [
         ("hypotheses = 2", "planner.hypotheses", "1, 3 or 5"),
         ("endfire_floor = 0.0", "planner.endfire_floor", "(0, 1]"),
@@ -868,7 +877,10 @@ fn planner_table_parses_validates_and_round_trips() {
             "convex",
         ),
     ] {
-        let text = format!("{}\n[planner]\n{bad}\n", towed_tma::scenario::PAPER_TOML);
+        let text = format!(
+            "{}\n[planner]\n{bad}\n",
+            include_str!("../scenarios/hull-benchmark.toml")
+        );
         let e = Scenario::from_toml_str(&text, "test.toml").unwrap_err();
         let msg = e.to_string();
         assert!(e.is_input(), "{msg}");
@@ -877,7 +889,7 @@ fn planner_table_parses_validates_and_round_trips() {
     // The decision must leave samples to plan for.
     let text = format!(
         "{}\n[planner]\ndecision_time_s = 1740.0\n",
-        towed_tma::scenario::PAPER_TOML
+        include_str!("../scenarios/hull-benchmark.toml")
     );
     let sc = Scenario::from_toml_str(&text, "test.toml").unwrap();
     let e = Planner::from_scenario(&sc).unwrap_err();
@@ -886,7 +898,7 @@ fn planner_table_parses_validates_and_round_trips() {
 
 #[test]
 fn violations_name_what_was_violated() {
-    let sc = Scenario::paper();
+    let sc = paper_12min();
     let est = paper_estimate(&sc, 720.0);
     let pl = planner_with(&sc, |s| s.keep_out_m = 2500.0);
     let set = pl.evaluate(&est).unwrap();

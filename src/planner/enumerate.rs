@@ -127,6 +127,16 @@ impl Plan {
     pub fn legs(&self) -> &[LegSpec] {
         &self.legs
     }
+
+    /// True when the plan's predicted bound beats the scenario's own manoeuvre's by more
+    /// than `margin` (a fraction; `[planner] switch_margin`), so that flying it is worth a
+    /// change: `bound <= (1 - margin) reference` (true when there is no reference). The
+    /// candidates are all turns; when holding the scenario's schedule is predicted better, the
+    /// ship should keep it.
+    pub fn improves_on_reference(&self, margin: f64) -> bool {
+        self.reference_bound_m
+            .is_none_or(|r| self.bound_m <= (1.0 - margin) * r)
+    }
 }
 
 /// The result of a decision. `plan` is `Some` exactly when `outcome` is
