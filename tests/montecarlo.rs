@@ -409,3 +409,45 @@ fn bad_mc_and_merge_input_exit_2_and_touch_nothing() {
     check(merge(&["a", "d"]), "overlap");
     check(merge(&["a", "nonexistent"]), "study.toml");
 }
+
+/// Closed loop on the paper scenario (issue 5): every run's tracker plans at the decision
+/// time (18 min, `scenarios/paper.toml`) from its own estimate and the ship flies the plan;
+/// over 1000 runs the planned rows are no worse than the paper's fixed 140 -> 20 deg turn: a
+/// one-sided paired test of "the fixed turn is better" (capped squared final errors, same
+/// runs) does not reject at 1 %, for both filters told the cable model. The table states the
+/// difference and its significance.
+#[test]
+fn closed_loop_planning_is_no_worse_than_the_fixed_turn() {
+    use towed_tma::montecarlo::{ClosedLoop, run_study_closed, summary_table};
+    let sc = Scenario::paper();
+    let e = Engagement::from_scenario(&sc).unwrap();
+    let spec = StudySpec {
+        seed: 1,
+        runs: 0..1000,
+        filters: vec![FilterKind::Ekf, FilterKind::Ukf],
+        sensors: vec![SensorModel::Cable],
+        plan: true,
+    };
+    let cl = ClosedLoop::new(&sc).unwrap();
+    let acc = run_study_closed(&e, &spec, Some(&cl), 0, &|_| {}).unwrap();
+    let r = StudyReport::new(&e, &sc, &spec, acc).unwrap();
+    for f in [FilterKind::Ekf, FilterKind::Ukf] {
+        let fixed = r.pair_index_plan(f, SensorModel::Cable, false).unwrap();
+        let planned = r.pair_index_plan(f, SensorModel::Cable, true).unwrap();
+        let c = r.paired(fixed, planned).unwrap();
+        assert!(
+            c.p_error > 0.01,
+            "{f:?}: the fixed turn is significantly better: {c:?}"
+        );
+        assert!(
+            c.p_loss > 0.01,
+            "{f:?}: the fixed turn loses significantly fewer tracks: {c:?}"
+        );
+    }
+    let table = summary_table(&r);
+    assert!(
+        table.contains("planned vs the scenario's manoeuvre"),
+        "{table}"
+    );
+    assert!(table.contains("cable+plan"), "{table}");
+}

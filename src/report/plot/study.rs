@@ -215,6 +215,21 @@ fn read_csv(path: &Path, required: &[&str]) -> Result<(Columns, Vec<(u64, csv::S
     Ok((cols, rows))
 }
 
+/// The index of the optional `plan` column (`fixed` / `planned`, from `mc --plan`).
+fn plan_column(path: &Path) -> Result<Option<usize>> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, &e))?;
+    let header = text.lines().next().unwrap_or("");
+    Ok(header.split(',').position(|h| h.trim() == "plan"))
+}
+
+/// A closed-loop row's filter name gets the suffix `+plan`, so it is a series of its own.
+fn with_plan(filter: String, plan: Option<usize>, rec: &csv::StringRecord) -> String {
+    match plan.and_then(|i| rec.get(i)) {
+        Some("planned") => format!("{filter}+plan"),
+        _ => filter,
+    }
+}
+
 impl Study {
     /// Reads `per_step.csv` and `summary.csv` of an `mc` output directory (columns by
     /// name: [`PER_STEP_COLUMNS`], [`SUMMARY_COLUMNS`]; others are ignored). A missing
@@ -238,9 +253,10 @@ impl Study {
         let mut series: Vec<StudySeries> = Vec::new();
         let mut first_line: Vec<u64> = Vec::new();
         let (c, rows) = read_csv(&dir.join("per_step.csv"), &PER_STEP_COLUMNS)?;
+        let plan_col = plan_column(&dir.join("per_step.csv"))?;
         for (line, rec) in &rows {
             let line = *line;
-            let filter = c.name_at(rec, 0, "filter", line)?;
+            let filter = with_plan(c.name_at(rec, 0, "filter", line)?, plan_col, rec);
             let sensor = c.name_at(rec, 1, "sensor", line)?;
             let t = c.number(rec, 2, "t_s", line)?;
             let kept = c.count(rec, 3, "runs_kept", line)?;
@@ -290,10 +306,11 @@ impl Study {
         }
 
         let (sc, srows) = read_csv(&dir.join("summary.csv"), &SUMMARY_COLUMNS)?;
+        let splan_col = plan_column(&dir.join("summary.csv"))?;
         let mut seen = vec![false; series.len()];
         for (line, rec) in &srows {
             let line = *line;
-            let filter = sc.name_at(rec, 0, "filter", line)?;
+            let filter = with_plan(sc.name_at(rec, 0, "filter", line)?, splan_col, rec);
             let sensor = sc.name_at(rec, 1, "sensor", line)?;
             let runs = sc.count(rec, 2, "runs", line)?;
             let lost = sc.count(rec, 3, "runs_lost", line)?;

@@ -89,6 +89,10 @@ pub fn pair_class(filter: &str, sensor: &str) -> String {
 
 /// A filter or sensor name as written in labels: EKF, UKF, ... upper case when short.
 pub fn display_filter(filter: &str) -> String {
+    // Closed-loop rows of `mc --plan` come as "<filter>+plan".
+    if let Some(base) = filter.strip_suffix("+plan") {
+        return format!("{} planned", display_filter(base));
+    }
     if filter.len() <= 5 && filter.chars().all(|c| c.is_ascii_alphanumeric()) {
         filter.to_ascii_uppercase()
     } else {
