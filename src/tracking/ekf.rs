@@ -56,7 +56,12 @@ impl Filter for Ekf {
         dt: f64,
     ) -> Result<GaussianState> {
         let mean = motion.propagate(&state.mean, dt);
-        let cov = symmetrise(&motion.predict_covariance(&state.mean, &state.cov, dt));
+        let cov = motion.predict_covariance(&state.mean, &state.cov, dt);
+        let cov = if motion.symmetric_prediction() {
+            cov
+        } else {
+            symmetrise(&cov)
+        };
         let out = GaussianState { mean, cov };
         out.check_finite("EKF predict")?;
         Ok(out)

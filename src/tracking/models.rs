@@ -36,6 +36,13 @@ pub trait MotionModel: Send + Sync {
     fn is_linear(&self) -> bool {
         false
     }
+
+    /// True if [`MotionModel::predict_covariance`] returns an exactly symmetric matrix for a
+    /// symmetric input (a closed form that computes each entry once), so the filters need
+    /// not symmetrise it. Default: `false`.
+    fn symmetric_prediction(&self) -> bool {
+        false
+    }
 }
 
 /// A measurement model `z = h(x) + v`, `v ~ N(0, R)`, with an `M`-dimensional measurement.
@@ -88,6 +95,9 @@ impl<T: MotionModel + ?Sized> MotionModel for &T {
     }
     fn is_linear(&self) -> bool {
         (**self).is_linear()
+    }
+    fn symmetric_prediction(&self) -> bool {
+        (**self).symmetric_prediction()
     }
 }
 

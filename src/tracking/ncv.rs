@@ -74,22 +74,50 @@ impl MotionModel for NearlyConstantVelocity {
     /// `F P F^T + Q` in closed form: with blocks `P = [[A, B], [B^T, C]]`,
     /// `F P F^T = [[A + T(B + B^T) + T^2 C, B + T C], [B^T + T C, C]]`.
     fn predict_covariance(&self, _x: &StateVector, p: &StateMatrix, dt: f64) -> StateMatrix {
-        let mut out = *p;
-        // Rows: position rows gain T times the velocity rows (F P).
-        for j in 0..4 {
-            out[(0, j)] += dt * p[(2, j)];
-            out[(1, j)] += dt * p[(3, j)];
+        // F P F^T + Q written out for F = [I, dt I; 0, I] on the upper triangle and mirrored:
+        // the result is exactly symmetric (each entry computed once), 10 entries instead of
+        // 16 and no separate symmetrisation. With position indices (0, 1), velocity (2, 3):
+        // [F P F^T]_ij = P_ij + dt (P_(i+2)j [i<2] + P_i(j+2) [j<2]) + dt^2 P_(i+2)(j+2) [i,j<2].
+        let q3 = self.q * dt * dt * dt / 3.0;
+        let q2 = self.q * dt * dt / 2.0;
+        let q1 = self.q * dt;
+        let g = |i: usize, j: usize| p[(i, j)];
+        let mut out = StateMatrix::zeros();
+        // Position-position block.
+        for i in 0..2 {
+            for j in i..2 {
+                let v = g(i, j)
+                    + dt * (g(i + 2, j) + g(i, j + 2))
+                    + dt * dt * g(i + 2, j + 2)
+                    + if i == j { q3 } else { 0.0 };
+                out[(i, j)] = v;
+                out[(j, i)] = v;
+            }
         }
-        // Columns: (F P) F^T.
-        let fp = out;
-        for i in 0..4 {
-            out[(i, 0)] += dt * fp[(i, 2)];
-            out[(i, 1)] += dt * fp[(i, 3)];
+        // Position-velocity block.
+        for i in 0..2 {
+            for j in 2..4 {
+                let v = g(i, j) + dt * g(i + 2, j) + if j == i + 2 { q2 } else { 0.0 };
+                out[(i, j)] = v;
+                out[(j, i)] = v;
+            }
         }
-        out + self.noise(dt)
+        // Velocity-velocity block.
+        for i in 2..4 {
+            for j in i..4 {
+                let v = g(i, j) + if i == j { q1 } else { 0.0 };
+                out[(i, j)] = v;
+                out[(j, i)] = v;
+            }
+        }
+        out
     }
 
     fn is_linear(&self) -> bool {
+        true
+    }
+
+    fn symmetric_prediction(&self) -> bool {
         true
     }
 }

@@ -288,9 +288,14 @@ impl Filter for SigmaPointKf {
         let w = &self.weights;
         if motion.is_linear() && self.update_points == UpdatePoints::Redraw {
             // The unscented transform of a linear map is exact: skip the points.
+            let cov = motion.predict_covariance(&state.mean, &state.cov, dt);
             let out = GaussianState {
                 mean: motion.propagate(&state.mean, dt),
-                cov: symmetrise(&motion.predict_covariance(&state.mean, &state.cov, dt)),
+                cov: if motion.symmetric_prediction() {
+                    cov
+                } else {
+                    symmetrise(&cov)
+                },
             };
             if out.check_finite("").is_err() {
                 return Err(self.non_finite("predict"));
