@@ -132,6 +132,24 @@ pub enum LegSpec {
     },
 }
 
+impl LegSpec {
+    /// The schedule leg this table describes.
+    pub fn to_leg(&self) -> Leg {
+        match *self {
+            LegSpec::Hold { duration_s } => Leg::Hold { duration_s },
+            LegSpec::Turn {
+                to_course_deg,
+                rate_deg_per_min,
+                direction,
+            } => Leg::Turn {
+                to_course_deg,
+                rate_deg_per_min,
+                direction,
+            },
+        }
+    }
+}
+
 fn default_direction() -> TurnDirection {
     TurnDirection::Shortest
 }
@@ -881,22 +899,7 @@ impl Scenario {
     /// The legs as a closed-form schedule (when no recorded track is given).
     pub fn schedule(&self) -> Result<Schedule> {
         let s = &self.ship;
-        let legs: Vec<Leg> = s
-            .legs
-            .iter()
-            .map(|l| match *l {
-                LegSpec::Hold { duration_s } => Leg::Hold { duration_s },
-                LegSpec::Turn {
-                    to_course_deg,
-                    rate_deg_per_min,
-                    direction,
-                } => Leg::Turn {
-                    to_course_deg,
-                    rate_deg_per_min,
-                    direction,
-                },
-            })
-            .collect();
+        let legs: Vec<Leg> = s.legs.iter().map(LegSpec::to_leg).collect();
         Schedule::new(
             Vector2::new(s.x_m, s.y_m),
             units::knots_to_mps(s.speed_kn.unwrap_or(f64::NAN)),

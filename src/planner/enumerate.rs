@@ -16,7 +16,7 @@ use super::{Estimate, Outcome};
 use crate::cable::{ChainModel, IntegratorSettings};
 use crate::error::{Error, Result};
 use crate::scenario::{LegSpec, PlannerSpec, Scenario, SensorMount};
-use crate::ship::{Leg, Schedule, Trajectory, TurnDirection};
+use crate::ship::{Schedule, Trajectory, TurnDirection};
 use crate::units;
 
 /// A manoeuvre from the decision time: hold the course until `start_s`, then turn at
@@ -202,21 +202,6 @@ struct Setup {
     hyps: Vec<Hypothesis>,
 }
 
-fn to_leg(l: &LegSpec) -> Leg {
-    match *l {
-        LegSpec::Hold { duration_s } => Leg::Hold { duration_s },
-        LegSpec::Turn {
-            to_course_deg,
-            rate_deg_per_min,
-            direction,
-        } => Leg::Turn {
-            to_course_deg,
-            rate_deg_per_min,
-            direction,
-        },
-    }
-}
-
 /// The legs of `legs` (from course `course0_deg` at t = 0) flown before `t_d`: a leg in
 /// progress is cut at `t_d` (a turn then ends on the course reached, its direction made
 /// explicit), and a hold is added when the legs end before `t_d`.
@@ -333,7 +318,7 @@ impl Planner {
             start,
             speed,
             course0_deg,
-            &prefix.iter().map(to_leg).collect::<Vec<_>>(),
+            &prefix.iter().map(LegSpec::to_leg).collect::<Vec<_>>(),
         )
         .map_err(|e| Error::invalid(&source, format!("ship.{}", e.field), e.message))?;
         // The planning cable model: the tracker's, at the planner's discretisation.
@@ -524,7 +509,7 @@ impl Planner {
             self.start,
             self.speed,
             self.course0_deg,
-            &legs.iter().map(to_leg).collect::<Vec<_>>(),
+            &legs.iter().map(LegSpec::to_leg).collect::<Vec<_>>(),
         )
         .map_err(|e| Error::invalid(&self.source, format!("ship.{}", e.field), e.message))
     }
