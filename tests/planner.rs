@@ -912,3 +912,45 @@ fn violations_name_what_was_violated() {
         .unwrap();
     assert!(v.1 < 2500.0 && v.0 >= 720.0);
 }
+
+/// `towed-tma plan`: prints the choice beside the scenario's own manoeuvre, writes the plan
+/// as a scenario that loads and flies, reports an infeasible constraint set as such (no plan,
+/// exit 1) and a bad flag as bad input (exit 2).
+#[test]
+fn plan_command_end_to_end() {
+    let bin = || std::process::Command::new(env!("CARGO_BIN_EXE_towed-tma"));
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("planned.toml");
+    let o = bin()
+        .args(["plan", "--at", "12", "--write-scenario"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        text.contains("Chosen: turn to") && text.contains("the scenario's own manoeuvre"),
+        "{text}"
+    );
+    let planned = Scenario::from_path(&out).unwrap();
+    assert!(planned.schedule().is_ok());
+    let o = bin()
+        .args(["plan", "--keep-out-m", "100000"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no candidate satisfies every constraint"));
+    for bad in [
+        &["plan", "--at", "40"][..],
+        &["plan", "--criterion", "e"][..],
+        &["plan", "--max-turn-rate", "0"][..],
+    ] {
+        let o = bin().args(bad).output().unwrap();
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{bad:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+}
