@@ -307,6 +307,24 @@ impl Pair {
     }
 }
 
+/// The next step from `t` towards the stop `stop` with proposed size `h` (capped at
+/// `max_step`): the step and whether it lands exactly on the stop. A step that would leave
+/// a sliver is halved to split the rest in two. A step below 1e-12 of `t` is an underflow.
+fn next_step(t: f64, h: f64, max_step: f64, stop: f64) -> Result<(f64, bool)> {
+    let remaining = stop - t;
+    let mut hs = h.min(max_step);
+    let lands = hs >= remaining * (1.0 - 1e-12);
+    if lands {
+        hs = remaining;
+    } else if hs > 0.5 * remaining {
+        hs = 0.5 * remaining;
+    }
+    if hs <= 1e-12 * t.abs().max(1.0) {
+        return Err(Error::StepSizeUnderflow { t_s: t, step_s: hs });
+    }
+    Ok((hs, lands))
+}
+
 /// The adaptive driver shared by both pairs: PI step-size control (Gustafsson 1991) with
 /// exponents `0.7/k` and `0.4/k`, safety 0.9, factor limited to [0.2, 5].
 #[allow(clippy::too_many_arguments)]
@@ -358,18 +376,7 @@ fn adaptive<S: OdeSystem>(
             stats.rhs_evals += 1;
         }
         while t < stop {
-            let remaining = stop - t;
-            let mut hs = h.min(max_step);
-            let lands = hs >= remaining * (1.0 - 1e-12);
-            if lands {
-                hs = remaining;
-            } else if hs > 0.5 * remaining {
-                // Split the rest in two rather than leave a sliver before the stop.
-                hs = 0.5 * remaining;
-            }
-            if hs <= 1e-12 * t.abs().max(1.0) {
-                return Err(Error::StepSizeUnderflow { t_s: t, step_s: hs });
-            }
+            let (hs, lands) = next_step(t, h, max_step, stop)?;
             let err = match pair {
                 Pair::Rk43 => rk43_step(sys, t, hs, piece, y, &mut ws, rel_tol, abs_tol),
                 Pair::Dopri5 => dopri_step(sys, t, hs, piece, y, &mut ws, rel_tol, abs_tol),
@@ -455,17 +462,7 @@ fn rosenbrock<S: OdeSystem>(
                 sys.linearize(y);
                 linearized = true;
             }
-            let remaining = stop - t;
-            let mut hs = h.min(max_step);
-            let lands = hs >= remaining * (1.0 - 1e-12);
-            if lands {
-                hs = remaining;
-            } else if hs > 0.5 * remaining {
-                hs = 0.5 * remaining;
-            }
-            if hs <= 1e-12 * t.abs().max(1.0) {
-                return Err(Error::StepSizeUnderflow { t_s: t, step_s: hs });
-            }
+            let (hs, lands) = next_step(t, h, max_step, stop)?;
             sys.factor(GAMMA * hs);
             sys.solve(&f0, &mut k1);
             for i in 0..n {
