@@ -12,8 +12,8 @@ use super::geom::{Rect, clip_polyline, covariance_ellipse, fit_equal_scale, tick
 use super::style::{self, pair_class};
 use super::svg::{SvgDoc, Tag, TaggedSvg};
 use super::{
-    Area, LABEL_PX, LegendEntry, PANEL_TITLE_PX, Swatch, TITLE_PX, bold, draw_centered,
-    draw_legend, font, legend_entry_width,
+    Area, LABEL_PX, LegendEntry, PANEL_TITLE_PX, Swatch, bold, draw_centered, draw_legend,
+    draw_page, font, legend_entry_width,
 };
 use crate::cable::{self, TowModel};
 use crate::error::{Error, Result};
@@ -587,15 +587,7 @@ impl Engagement {
         let (doc, backend) = SvgDoc::new(width, height);
         {
             let root = backend.into_drawing_area();
-            doc.tagged(Tag::solid("background"), || root.fill(&WHITE))?;
-            draw_centered(
-                &doc,
-                &root,
-                &self.title,
-                (width as i32 / 2, 12),
-                bold(TITLE_PX),
-                "title",
-            )?;
+            draw_page(&doc, &root, &self.title, width)?;
             let (_, rest) = root.split_vertically(top);
             let (panels, _) = rest.split_vertically(panel_h);
             let (left, right) = panels.split_horizontally(left_w);

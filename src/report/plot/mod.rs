@@ -223,4 +223,17 @@ fn draw_centered(
     Ok(())
 }
 
+/// A page's white background and its centred bold title, shared by every picture.
+fn draw_page(doc: &SvgDoc, root: &Area, title: &str, width: u32) -> crate::Result<()> {
+    doc.tagged(Tag::solid("background"), || root.fill(&WHITE))?;
+    draw_centered(
+        doc,
+        root,
+        title,
+        (width as i32 / 2, 12),
+        bold(TITLE_PX),
+        "title",
+    )
+}
+
 use plotters::style::text_anchor::{HPos, Pos, VPos};

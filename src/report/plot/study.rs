@@ -13,8 +13,8 @@ use super::geom::{log_range, log_ticks, tick_label};
 use super::style::{self, pair_class};
 use super::svg::{SvgDoc, Tag, TaggedSvg};
 use super::{
-    Area, LABEL_PX, LegendEntry, PANEL_TITLE_PX, Swatch, TITLE_PX, bold, draw_centered,
-    draw_legend, font,
+    Area, LABEL_PX, LegendEntry, PANEL_TITLE_PX, Swatch, bold, draw_centered, draw_legend,
+    draw_page, font,
 };
 use crate::error::{Error, Result};
 
@@ -557,15 +557,7 @@ impl Study {
         let (doc, backend) = SvgDoc::new(width, height);
         {
             let root = backend.into_drawing_area();
-            doc.tagged(Tag::solid("background"), || root.fill(&WHITE))?;
-            draw_centered(
-                &doc,
-                &root,
-                &self.title,
-                (width as i32 / 2, 12),
-                bold(TITLE_PX),
-                "title",
-            )?;
+            draw_page(&doc, &root, &self.title, width)?;
             let (_, rest) = root.split_vertically(top);
             let (upper, lower) = rest.split_vertically(panel_h);
             let (upper, _) = upper.split_horizontally(left_w);
