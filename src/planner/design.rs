@@ -442,6 +442,24 @@ fn rotated_cone(pr: &mut ConicProblem, t_var: usize, w_var: Option<usize>, z_var
     }
 }
 
+/// Adds entry `(a, c)` of `sum_i F_i Z_i` to constraint row `row`, where column `c` of
+/// `Z_i` (width `F_i.ncols()`) is the variables `z_i[c * ncols ..]`: the linear map both
+/// programs tie their cone variables to the design with.
+fn add_fz_entry(
+    pr: &mut ConicProblem,
+    row: usize,
+    f: &[DMatrix<f64>],
+    z: &[Vec<usize>],
+    c: usize,
+    a: usize,
+) {
+    for (fi, zi) in f.iter().zip(z) {
+        for b in 0..fi.ncols() {
+            pr.a(row, zi[c * fi.ncols() + b], fi[(a, b)]);
+        }
+    }
+}
+
 fn simplex(pr: &mut ConicProblem, n: usize) {
     let r = pr.cone(SupportedConeT::ZeroConeT(1));
     for i in 0..n {
@@ -490,12 +508,7 @@ fn a_program(obj: &Objective, f: &[Vec<DMatrix<f64>>], n: usize) -> (ConicProble
         for c in 0..2 {
             for a in 0..4 {
                 let row = r0 + c * 4 + a;
-                for i in 0..=n {
-                    let fi = &f[h][i];
-                    for b in 0..fi.ncols() {
-                        pr.a(row, z[h][i][c * fi.ncols() + b], fi[(a, b)]);
-                    }
-                }
+                add_fz_entry(&mut pr, row, &f[h], &z[h], c, a);
                 pr.b(row, k[(a, c)]);
             }
         }
@@ -585,12 +598,7 @@ fn d_program(
         for j in 0..4 {
             for a in 0..4 {
                 let row = r0 + j * 4 + a;
-                for i in 0..=n {
-                    let fi = &f[h][i];
-                    for b in 0..fi.ncols() {
-                        pr.a(row, z[h][i][j * fi.ncols() + b], fi[(a, b)]);
-                    }
-                }
+                add_fz_entry(&mut pr, row, &f[h], &z[h], j, a);
                 if a >= j {
                     pr.a(row, l[h][a][j], -1.0);
                 }
