@@ -4,7 +4,7 @@ use clap::{Args, ValueEnum};
 
 use towed_tma::cable::{self, DragLaw, TowModel};
 use towed_tma::report;
-use towed_tma::scenario::{MethodName, Scenario};
+use towed_tma::scenario::{MethodName, Overrides};
 
 use super::common::{CsvOutArg, ScenarioArg, nonneg_f64, positive_f64};
 
@@ -83,46 +83,26 @@ enum MethodArg {
 }
 
 impl SimulateArgs {
-    /// Writes the flags that replace the scenario's values into `sc` (not yet validated).
-    fn apply(&self, sc: &mut Scenario) {
-        for s in &mut sc.cable.sections {
-            if s.array {
-                if let Some(m) = self.array_links {
-                    s.links = m as usize;
-                }
-            } else if let Some(n) = self.cable_links {
-                s.links = n as usize;
-            }
-            if let Some(ca) = self.added_mass {
-                s.ca = ca;
-            }
-        }
-        if let Some(d) = self.drag {
-            sc.cable.drag = match d {
+    /// The flags that replace the scenario's values.
+    fn overrides(&self) -> Overrides {
+        Overrides {
+            cable_links: self.cable_links.map(|n| n as usize),
+            array_links: self.array_links.map(|m| m as usize),
+            drag: self.drag.map(|d| match d {
                 DragArg::Morison => DragLaw::Morison,
                 DragArg::Paper => DragLaw::Paper,
-            };
-        }
-        if let Some(m) = self.method {
-            sc.integrator.method = match m {
+            }),
+            added_mass: self.added_mass,
+            method: self.method.map(|m| match m {
                 MethodArg::Adaptive => MethodName::Adaptive,
                 MethodArg::Dopri5 => MethodName::Dopri5,
                 MethodArg::Implicit => MethodName::Implicit,
                 MethodArg::Rk4 => MethodName::Rk4,
-            };
-        }
-        if let Some(dt) = self.dt {
-            sc.integrator.dt_s = dt;
-        }
-        if let Some(tol) = self.tol {
-            sc.integrator.rel_tol = tol;
-            sc.integrator.abs_tol = tol;
-        }
-        if let Some(e) = self.every {
-            sc.simulation.every_s = e;
-        }
-        if let Some(d) = self.duration {
-            sc.simulation.duration_s = d;
+            }),
+            tol: self.tol,
+            dt_s: self.dt,
+            every_s: self.every,
+            duration_s: self.duration,
         }
     }
 }
@@ -131,7 +111,7 @@ impl SimulateArgs {
 /// work to standard error.
 pub fn run(a: &SimulateArgs) -> anyhow::Result<()> {
     let mut sc = a.scenario.load()?;
-    a.apply(&mut sc);
+    a.overrides().apply(&mut sc);
     sc.validate()?;
     let model = sc.chain_model();
     let ship = sc.trajectory()?;

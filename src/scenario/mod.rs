@@ -99,6 +99,7 @@ use crate::error::{Error, Result};
 
 pub mod cable;
 pub mod integrator;
+pub mod overrides;
 pub mod planner;
 pub mod sensor;
 pub mod ship;
@@ -110,6 +111,7 @@ pub mod water;
 
 pub use cable::{CableSpec, DragLaw, SectionSpec};
 pub use integrator::{IntegratorSpec, MethodName};
+pub use overrides::Overrides;
 pub use planner::{Criterion, PlannerSpec, convex_polygon_orientation};
 pub use sensor::{SensorMount, SensorSpec};
 pub use ship::{Leg, LegSpec, ResolvedLeg, ShipSpec, TurnDirection, resolve_legs};
@@ -124,6 +126,13 @@ pub const PAPER_TOML: &str = include_str!("../../scenarios/paper.toml");
 
 /// Name used in messages for the embedded default scenario.
 pub const PAPER_NAME: &str = "<embedded scenarios/paper.toml>";
+
+/// The literature's bearing-only benchmark with a hull-mounted sensor
+/// (`scenarios/hull-benchmark.toml`, docs/tracking.md, *The benchmark engagement*), embedded.
+pub const HULL_BENCHMARK_TOML: &str = include_str!("../../scenarios/hull-benchmark.toml");
+
+/// Name used in messages for the embedded hull benchmark.
+pub const HULL_BENCHMARK_NAME: &str = "<embedded scenarios/hull-benchmark.toml>";
 
 /// A field-level validation failure: the field path (relative to the object validated) and
 /// what is wrong. Scenario loading turns it into [`Error::Invalid`] with the file name.
@@ -199,6 +208,13 @@ impl Scenario {
     /// The embedded default: the seed paper's engagement (`scenarios/paper.toml`).
     pub fn paper() -> Scenario {
         Scenario::from_toml_str(PAPER_TOML, PAPER_NAME).expect("embedded scenario is valid")
+    }
+
+    /// The embedded hull-mounted benchmark (`scenarios/hull-benchmark.toml`): the paper's
+    /// engagement with the sensor at the ship.
+    pub fn hull_benchmark() -> Scenario {
+        Scenario::from_toml_str(HULL_BENCHMARK_TOML, HULL_BENCHMARK_NAME)
+            .expect("embedded scenario is valid")
     }
 
     /// Reads and validates a scenario file.
