@@ -253,7 +253,9 @@ impl PyEngagement {
                 let draw = e.draw_run(seed, run)?;
                 metrics::evaluate_run(&track, &draw.truth, &e.loss)
             })
-            .map_err(|err| py_err(Some("covs"), err))?;
+            // The covariances are the user's input: one that is not positive definite is
+            // a bad argument, not a numerical failure of the library.
+            .map_err(|err| bad_arg("covs", err))?;
         let d = PyDict::new(py);
         track_into(py, &d, &track, Some(&m))?;
         Ok(d)

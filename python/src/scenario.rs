@@ -162,8 +162,9 @@ impl PyScenario {
         )
     }
 
+    /// Equal content (the resolved TOML), wherever the two came from.
     fn __eq__(&self, other: &PyScenario) -> bool {
-        self.sc == other.sc
+        self.sc.to_toml() == other.sc.to_toml()
     }
 }
 
