@@ -58,7 +58,10 @@ fn array_tasks_then_merge_equal_the_unsharded_study() {
             .status()
             .unwrap();
         assert!(st.success(), "array task {task}: {st}");
-        assert!(out.join(format!("shard-{}-of-{k}/study.toml", task + 1)).is_file());
+        assert!(
+            out.join(format!("shard-{}-of-{k}/study.toml", task + 1))
+                .is_file()
+        );
     }
     let st = Command::new("bash")
         .arg(script("mc-merge.sbatch"))
@@ -138,6 +141,10 @@ fn submit_makes_the_merge_depend_on_the_array() {
         calls[0]
     );
     assert!(calls[1].starts_with("MC_SHARDS=8 "), "{}", calls[1]);
-    assert!(calls[1].contains("--dependency=afterok:4100 "), "{}", calls[1]);
+    assert!(
+        calls[1].contains("--dependency=afterok:4100 "),
+        "{}",
+        calls[1]
+    );
     assert!(calls[1].ends_with("mc-merge.sbatch"), "{}", calls[1]);
 }

@@ -56,7 +56,10 @@ fn track_into<'py>(
                 .collect::<Vec<_>>()
         })
         .collect();
-    d.set_item("t_s", PyArray1::from_vec(py, track.iter().map(|p| p.t_s).collect()))?;
+    d.set_item(
+        "t_s",
+        PyArray1::from_vec(py, track.iter().map(|p| p.t_s).collect()),
+    )?;
     d.set_item("means", array2(py, means, 4)?)?;
     d.set_item("covs", array3(py, covs, 4)?)?;
     if let Some(m) = metrics {
@@ -64,7 +67,10 @@ fn track_into<'py>(
             m.samples.iter().map(f).collect()
         };
         d.set_item("pos_err_m", PyArray1::from_vec(py, col(&|s| s.pos_err_m)))?;
-        d.set_item("vel_err_mps", PyArray1::from_vec(py, col(&|s| s.vel_err_mps)))?;
+        d.set_item(
+            "vel_err_mps",
+            PyArray1::from_vec(py, col(&|s| s.vel_err_mps)),
+        )?;
         d.set_item("nees", PyArray1::from_vec(py, col(&|s| s.nees)))?;
         d.set_item(
             "nis",
@@ -153,15 +159,29 @@ impl PyEngagement {
         d.set_item("t_s", PyArray1::from_vec(py, e.times.clone()))?;
         d.set_item(
             "truth",
-            array2(py, draw.truth.iter().flat_map(|x| x.iter().copied().collect::<Vec<_>>()).collect(), 4)?,
+            array2(
+                py,
+                draw.truth
+                    .iter()
+                    .flat_map(|x| x.iter().copied().collect::<Vec<_>>())
+                    .collect(),
+                4,
+            )?,
         )?;
-        d.set_item("bearings_rad", PyArray1::from_vec(py, draw.bearings.clone()))?;
+        d.set_item(
+            "bearings_rad",
+            PyArray1::from_vec(py, draw.bearings.clone()),
+        )?;
         d.set_item("bearing_sd_rad", e.bearing_sd)?;
         d.set_item(
             "true_sensor",
             array2(
                 py,
-                e.geometry.truth.iter().flat_map(|p| [p.position.x, p.position.y]).collect(),
+                e.geometry
+                    .truth
+                    .iter()
+                    .flat_map(|p| [p.position.x, p.position.y])
+                    .collect(),
                 2,
             )?,
         )?;
@@ -171,7 +191,14 @@ impl PyEngagement {
             let poses = e.geometry.poses(m);
             s.set_item(
                 "positions",
-                array2(py, poses.iter().flat_map(|p| [p.position.x, p.position.y]).collect(), 2)?,
+                array2(
+                    py,
+                    poses
+                        .iter()
+                        .flat_map(|p| [p.position.x, p.position.y])
+                        .collect(),
+                    2,
+                )?,
             )?;
             let prior = e.prior_for(&draw, m).map_err(|err| py_err(None, err))?;
             let pd = PyDict::new(py);
@@ -185,7 +212,10 @@ impl PyEngagement {
             let x0 = prior
                 .initiate(draw.bearings[0], &poses[0].position)
                 .map_err(|err| py_err(None, err))?;
-            s.set_item("x0", PyArray1::from_vec(py, x0.mean.iter().copied().collect()))?;
+            s.set_item(
+                "x0",
+                PyArray1::from_vec(py, x0.mean.iter().copied().collect()),
+            )?;
             s.set_item(
                 "P0",
                 array2(py, (0..16).map(|k| x0.cov[(k / 4, k % 4)]).collect(), 4)?,
@@ -209,7 +239,9 @@ impl PyEngagement {
     ) -> PyResult<Bound<'py, PyDict>> {
         let model = sensor_model("sensor", sensor)?;
         let e = &self.e;
-        let tracker = e.builtin(filter).map_err(|err| py_err(Some("filter"), err))?;
+        let tracker = e
+            .builtin(filter)
+            .map_err(|err| py_err(Some("filter"), err))?;
         let (track, res) = py
             .detach(|| {
                 let draw = e.draw_run(seed, run)?;
@@ -310,11 +342,17 @@ fn track_csv(
         None if input.sensor.is_some() => SensorChoice::Recorded,
         None => SensorChoice::Model(SensorModel::Cable),
     };
-    for (arg, v) in [("prior_range_m", prior_range_m), ("prior_speed_kn", prior_speed_kn)] {
+    for (arg, v) in [
+        ("prior_range_m", prior_range_m),
+        ("prior_speed_kn", prior_speed_kn),
+    ] {
         if let Some(x) = v
             && !(x.is_finite() && x > 0.0)
         {
-            return Err(bad_arg(arg, format!("must be a finite number > 0 (got {x})")));
+            return Err(bad_arg(
+                arg,
+                format!("must be a finite number > 0 (got {x})"),
+            ));
         }
     }
     let pins = PriorPins {

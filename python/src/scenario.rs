@@ -87,7 +87,10 @@ impl PyScenario {
         let drag = drag
             .map(|d| {
                 DragLaw::from_name(d).ok_or_else(|| {
-                    bad_arg("drag", format!("unknown drag law '{d}' (allowed: morison, paper)"))
+                    bad_arg(
+                        "drag",
+                        format!("unknown drag law '{d}' (allowed: morison, paper)"),
+                    )
                 })
             })
             .transpose()?;
@@ -110,7 +113,10 @@ impl PyScenario {
         if let Some(ca) = added_mass
             && !(ca.is_finite() && ca >= 0.0)
         {
-            return Err(bad_arg("added_mass", format!("must be a finite number >= 0 (got {ca})")));
+            return Err(bad_arg(
+                "added_mass",
+                format!("must be a finite number >= 0 (got {ca})"),
+            ));
         }
         for (arg, v) in [("cable_links", cable_links), ("array_links", array_links)] {
             if let Some(n) = v
@@ -170,9 +176,10 @@ impl PyScenario {
 
 fn positive(arg: &str, v: Option<f64>) -> PyResult<()> {
     match v {
-        Some(x) if !(x.is_finite() && x > 0.0) => {
-            Err(bad_arg(arg, format!("must be a finite number > 0 (got {x})")))
-        }
+        Some(x) if !(x.is_finite() && x > 0.0) => Err(bad_arg(
+            arg,
+            format!("must be a finite number > 0 (got {x})"),
+        )),
         _ => Ok(()),
     }
 }

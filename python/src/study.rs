@@ -121,13 +121,8 @@ fn mc(
         } else {
             None
         };
-        let accum = montecarlo::run_study_closed(
-            &engagement,
-            &spec,
-            closed.as_ref(),
-            threads,
-            &|_| {},
-        )?;
+        let accum =
+            montecarlo::run_study_closed(&engagement, &spec, closed.as_ref(), threads, &|_| {})?;
         let report = StudyReport::new(&engagement, sc, &spec, accum)?;
         if let Some(o) = &out {
             montecarlo::write_study(o, &report)?;
@@ -222,7 +217,10 @@ impl Tracker for Replay {
         let i = (ctx.stream.run - self.first_run) as usize;
         let found = self.tracks.iter().find(|(_, poses, _)| {
             bearings.len() <= poses.len()
-                && bearings.iter().zip(poses).all(|(b, p)| b.model.sensor == *p)
+                && bearings
+                    .iter()
+                    .zip(poses)
+                    .all(|(b, p)| b.model.sensor == *p)
         });
         let Some((_, _, runs)) = found else {
             return Err(self.failure(t0, "no estimates for this sensor model".to_string()));
@@ -326,7 +324,9 @@ fn score(
     if registry::builtin(&name).is_some() || builtins.contains(&name) {
         return Err(bad_arg(
             "name",
-            format!("'{name}' is a built-in tracker's name: give the estimates a name of their own"),
+            format!(
+                "'{name}' is a built-in tracker's name: give the estimates a name of their own"
+            ),
         ));
     }
     let sc = &scenario.sc;
@@ -398,14 +398,8 @@ fn score(
     };
     let report = py
         .detach(|| {
-            let accum = montecarlo::run_study_with(
-                &engagement,
-                &spec,
-                &[&replay],
-                None,
-                threads,
-                &|_| {},
-            )?;
+            let accum =
+                montecarlo::run_study_with(&engagement, &spec, &[&replay], None, threads, &|_| {})?;
             StudyReport::new(&engagement, sc, &spec, accum)
         })
         .map_err(|e| py_err(None, e))?;

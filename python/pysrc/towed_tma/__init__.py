@@ -26,9 +26,15 @@ import numbers
 import os
 from typing import Iterable, Iterator, Mapping, Optional, Sequence, Union
 
-import numpy as np
-
 from . import _native
+
+
+def _np():
+    """numpy, imported on first use: a study that only writes its directory never pays for
+    the import (a few tenths of a second)."""
+    import numpy
+
+    return numpy
 
 __all__ = [
     "Scenario",
@@ -129,6 +135,7 @@ def _names(name: str, v) -> str:
 
 def _table(columns: dict, frame: Optional[bool]):
     """Columns (lists of str become NumPy str arrays) as a dict or a pandas DataFrame."""
+    np = _np()
     out = {k: (np.asarray(v) if isinstance(v, list) else v) for k, v in columns.items()}
     if frame is None:
         frame = FRAMES
@@ -243,6 +250,7 @@ def _bearings_text(bearings) -> tuple:
             raise InputError(f"argument 'bearings': {path}: {e.strerror}") from None
     if isinstance(bearings, str):
         return bearings, "<bearings>"
+    np = _np()
     if hasattr(bearings, "to_dict") and hasattr(bearings, "columns"):  # a DataFrame
         bearings = {c: np.asarray(bearings[c]) for c in bearings.columns}
     if isinstance(bearings, Mapping):
@@ -425,7 +433,7 @@ class _EngagementRuns:
         self.native = Engagement(self.scenario)
 
     @property
-    def times(self) -> np.ndarray:
+    def times(self):
         return self.native.times
 
     @property
@@ -440,11 +448,11 @@ class _EngagementRuns:
     def track_loss_m(self) -> float:
         return self.native.track_loss_m
 
-    def transition(self, dt: float) -> np.ndarray:
+    def transition(self, dt: float):
         """The trackers' transition matrix F(dt) (nearly constant velocity)."""
         return self.native.transition(_float("dt", dt))
 
-    def process_noise(self, dt: float) -> np.ndarray:
+    def process_noise(self, dt: float):
         """The trackers' process noise covariance Q(dt)."""
         return self.native.process_noise(_float("dt", dt))
 
@@ -488,6 +496,7 @@ def engagement(scenario=None) -> _EngagementRuns:
 
 
 def _estimate_arrays(means, covs, nis):
+    np = _np()
     try:
         means = np.ascontiguousarray(means, dtype=np.float64)
         covs = np.ascontiguousarray(covs, dtype=np.float64)
