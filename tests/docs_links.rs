@@ -41,7 +41,7 @@ fn files_under(dir: &Path, ext: &str, out: &mut Vec<PathBuf>) {
 
 fn rust_sources() -> Vec<PathBuf> {
     let mut out = Vec::new();
-    for dir in ["src", "tests", "benchmarks", "examples"] {
+    for dir in ["src", "tests", "benchmarks", "examples", "python/src"] {
         files_under(&root().join(dir), ".rs", &mut out);
     }
     assert!(out.len() > 20, "found only {} Rust sources", out.len());
