@@ -119,8 +119,9 @@ def test_a_failed_run_counts_as_lost_and_failed(tracks):
     eng, out = tracks
     entries = [(X, P) for _, X, P, _ in out]
     entries[4] = None
-    s = tt.score({"ship": entries}, HULL, name="mine", seed=SEED, runs=RUNS,
-                 filters=()).summary
+    with pytest.warns(UserWarning, match="19 run\\(s\\) of 'mine' have no nis"):
+        s = tt.score({"ship": entries}, HULL, name="mine", seed=SEED, runs=RUNS,
+                     filters=()).summary
     lost_ours = sum(eng.evaluate(SEED, r, "ekf", "ship")["lost"] for r in RUNS if r != 4)
     assert s["runs_failed"][0] == 1
     assert s["runs_lost"][0] == lost_ours + 1

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import numbers
 import os
+import warnings
 from typing import Iterable, Iterator, Mapping, Optional, Sequence, Union
 
 from . import _native
@@ -527,7 +528,7 @@ def score(
     ``range(len(entries))``): ``None`` for a run the user's tracker failed on (counted as
     lost and failed), else ``(means, covs)`` or ``(means, covs, nis)`` with means (n, 4),
     covs (n, 4, 4) and nis (n,) over the engagement's n samples (row 0 the initial
-    estimate). Without ``nis`` the row's NIS sums are 0. The sensor models scored are
+    estimate). Without ``nis`` the row's NIS sums are 0 (a warning says so). The sensor models scored are
     ``sensors`` (default: the keys of ``estimates``). A sensor model is recognised in the
     harness by its sensor positions: two models with identical positions in a scenario
     (a hull-mounted sensor) are scored with the estimates of the first listed.
@@ -553,6 +554,7 @@ def score(
     if not isinstance(runs, range) or runs.step != 1:
         raise InputError("argument 'runs': must be a range with step 1, or a count")
     conv = {}
+    missing_nis = 0
     for s, entries in estimates.items():
         if not isinstance(s, str):
             raise InputError("argument 'estimates': keys must be sensor model names (str)")
@@ -567,7 +569,15 @@ def score(
                     "(means, covs, nis)"
                 )
             row.append(_estimate_arrays(e[0], e[1], e[2] if len(e) == 3 else None))
+            if row[-1][2] is None:
+                missing_nis += 1
         conv[s] = row
+    if missing_nis:
+        warnings.warn(
+            f"score: {missing_nis} run(s) of '{name}' have no nis: their NIS counts as 0, "
+            "so the row's ANIS is not the filter's",
+            stacklevel=2,
+        )
     filters = "" if (not isinstance(filters, str) and len(filters) == 0) else _names(
         "filters", filters)
     threads = 0 if threads is None else _int("threads", threads, 1)
