@@ -145,6 +145,10 @@ pub fn track_recorded(
                             .map_err(|e| Error::invalid(&input.name, e.field, e.message))?,
                     )
                 }
+                None if sc.ship.track_file.is_some() => {
+                    let (t0, t1) = scenario_ship_span(input);
+                    sc.trajectory_over(t0, t1)?
+                }
                 None => {
                     check_within_ship_span(sc, input)?;
                     sc.trajectory()?
@@ -190,7 +194,17 @@ pub fn track_recorded(
     Ok(RecordedTrack { points, sensors })
 }
 
-/// Refuses bearing times outside the span of the scenario's ship track (its simulated
+/// The times `track` needs the scenario's recorded ship track (`ship.track_file`) at when
+/// the bearings carry no ship columns: from 0 (or the first bearing, if earlier) to the last
+/// bearing. Outside the track's fixes `ship.beyond_track` decides
+/// ([`Scenario::trajectory_over`]).
+pub fn scenario_ship_span(input: &RecordedBearings) -> (f64, f64) {
+    let first = input.t.first().copied().unwrap_or(0.0);
+    let last = input.t.last().copied().unwrap_or(0.0);
+    (first.min(0.0), last)
+}
+
+/// Refuses bearing times outside the span of the scenario's ship schedule (its simulated
 /// duration `[0, simulation.duration_s]`) when the bearings carry no ship positions of their
 /// own: extrapolating the scenario's ship to times of day or to another recording gives a
 /// track kilometres off without a word. The error names the first bearing outside, its

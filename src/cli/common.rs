@@ -32,6 +32,26 @@ impl ScenarioArg {
     }
 }
 
+/// Says on standard error how far the scenario's recorded ship track is extended in straight
+/// lines to cover `t0 ..= t1` (with `ship.beyond_track = "extend"`; with the default
+/// `"refuse"` the library refuses instead, so nothing is extended silently).
+pub fn warn_track_extension(sc: &Scenario, t0: f64, t1: f64) -> towed_tma::Result<()> {
+    if sc.ship.beyond_track.is_refuse() {
+        return Ok(());
+    }
+    if let Some(ext) = sc.ship_track_extension(t0, t1)? {
+        eprintln!("towed-tma: {ext}");
+    }
+    Ok(())
+}
+
+/// [`warn_track_extension`] over the times the simulating commands need the ship at
+/// ([`Scenario::ship_time_span`]).
+pub fn warn_simulation_track_extension(sc: &Scenario) -> towed_tma::Result<()> {
+    let (t0, t1) = sc.ship_time_span();
+    warn_track_extension(sc, t0, t1)
+}
+
 /// `--out FILE|-`: where a subcommand writing one CSV writes it (default standard output).
 #[derive(Args, Debug)]
 pub struct CsvOutArg {

@@ -103,6 +103,7 @@ pub fn run(a: &McArgs) -> anyhow::Result<()> {
         None => 0..a.runs,
     };
     let sc = a.scenario.load()?;
+    super::common::warn_simulation_track_extension(&sc)?;
     let engagement = Engagement::from_scenario(&sc)?;
     montecarlo::prepare_out_dir(&a.out)?;
     let spec = StudySpec {

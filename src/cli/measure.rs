@@ -29,6 +29,7 @@ pub struct MeasureArgs {
 /// Runs `measure`: draws run `--run` of seed `--seed` and writes its CSV to --out.
 pub fn run(a: &MeasureArgs) -> anyhow::Result<()> {
     let sc = a.scenario.load()?;
+    super::common::warn_simulation_track_extension(&sc)?;
     let e = Engagement::from_scenario(&sc)?;
     let draw = e.draw_run(a.seed, a.run)?;
     a.out

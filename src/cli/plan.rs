@@ -82,6 +82,7 @@ pub fn run(a: &PlanArgs) -> anyhow::Result<()> {
         sc.source.name
     );
     sc.validate()?;
+    super::common::warn_simulation_track_extension(&sc)?;
     let sensor = a.sensor.model();
     let planner = Planner::from_scenario(&sc)?;
     let e = Engagement::from_scenario(&sc)?;

@@ -81,6 +81,7 @@ pub fn run(c: &PlotCommand) -> anyhow::Result<()> {
 /// Draws the engagement, with one run's truth and estimates when --filter is given.
 fn engagement(a: &PlotEngagementArgs) -> anyhow::Result<()> {
     let sc = a.scenario.load()?;
+    super::common::warn_simulation_track_extension(&sc)?;
     let opts = plot::EngagementOptions {
         snapshot_every_s: a.snapshot_every,
         zoom_after_s: a.zoom_after,

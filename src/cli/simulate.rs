@@ -133,6 +133,7 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<()> {
     let mut sc = a.scenario.load()?;
     a.apply(&mut sc);
     sc.validate()?;
+    super::common::warn_simulation_track_extension(&sc)?;
     let model = sc.chain_model();
     let ship = sc.trajectory()?;
     let times = sc.output_times();

@@ -17,6 +17,7 @@ pub struct SteadyArgs {
 /// output.
 pub fn run(a: &SteadyArgs) -> anyhow::Result<()> {
     let sc = a.scenario.load()?;
+    super::common::warn_simulation_track_extension(&sc)?;
     let model = sc.chain_model();
     let ship = sc.trajectory()?;
     let v = ship.state(0.0).vel - sc.current();

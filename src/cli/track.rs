@@ -49,6 +49,10 @@ pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
         range_m: a.prior_range_m,
         speed_kn: a.prior_speed_kn,
     };
+    if input.ship.is_none() && matches!(sensor, SensorChoice::Model(_)) {
+        let (t0, t1) = recorded::scenario_ship_span(&input);
+        super::common::warn_track_extension(&sc, t0, t1)?;
+    }
     let tracker = registry::builtin_tracker(&a.filter, &sc)?;
     let t = recorded::track_recorded(&sc, &input, tracker.as_ref(), sensor, pins)?;
     a.out.write(&recorded::track_csv(&t))?;
@@ -71,6 +75,8 @@ fn assumptions(
         SensorChoice::Model(m) => {
             let ship = if input.ship.is_some() {
                 "the file's ship_x_m,ship_y_m columns".to_string()
+            } else if let Some(file) = &sc.ship.track_file {
+                format!("the recorded ship track {} of {scenario}", file.display())
             } else {
                 format!("the ship track of {scenario}")
             };

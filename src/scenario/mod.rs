@@ -19,6 +19,8 @@
 //! course_deg = 140.0            # required unless track_file is given
 //! # track_file = "nav.csv"      # optional recorded track (t_s,x_m,y_m), relative to this file
 //! # track_sigma_m = 0.0         # standard deviation of the recorded fixes; 0 interpolates
+//! # beyond_track = "refuse"     # times outside the recorded track: "refuse" (default) |
+//!                               # "extend" (straight lines, with a warning on stderr)
 //! [[ship.legs]]
 //! kind = "hold"                 # hold the course ...
 //! duration_s = 720.0            # ... for this long
@@ -112,7 +114,7 @@ pub use cable::{CableSpec, DragLaw, SectionSpec};
 pub use integrator::{IntegratorSpec, MethodName};
 pub use planner::{Criterion, PlannerSpec, convex_polygon_orientation};
 pub use sensor::{SensorMount, SensorSpec};
-pub use ship::{Leg, LegSpec, ResolvedLeg, ShipSpec, TurnDirection, resolve_legs};
+pub use ship::{BeyondTrack, Leg, LegSpec, ResolvedLeg, ShipSpec, TurnDirection, resolve_legs};
 pub use simulation::{SimulationSpec, regular_times};
 pub use target::TargetSpec;
 pub use tracker::{PriorMeans, SigmaPointsSpec, TrackerCableSpec, TrackerSpec, UkfSpec};

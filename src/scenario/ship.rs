@@ -108,6 +108,32 @@ pub struct ShipSpec {
     pub track_file: Option<PathBuf>,
     /// Standard deviation of the recorded fixes, m (default 0: interpolate).
     pub track_sigma_m: f64,
+    /// What to do when the recorded track (`track_file`) does not cover the times a command
+    /// needs (the simulation's `0 ..= simulation.duration_s`; for `track`, `0` to the last
+    /// bearing): `"refuse"` (default: an error saying what to add) or `"extend"` (straight
+    /// lines along the first and last fixes' velocities, with a warning on standard error
+    /// giving the extension's length). Only allowed with `track_file`.
+    #[serde(skip_serializing_if = "BeyondTrack::is_refuse")]
+    pub beyond_track: BeyondTrack,
+}
+
+/// `ship.beyond_track`: what a command does at times outside a recorded navigation track.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BeyondTrack {
+    /// Refuse with an error naming the track's span and the span needed (the default).
+    #[default]
+    Refuse,
+    /// Extend the track in straight lines (constant velocity of the first / last fix), and
+    /// say so on standard error.
+    Extend,
+}
+
+impl BeyondTrack {
+    /// Whether this is the default, [`BeyondTrack::Refuse`].
+    pub fn is_refuse(&self) -> bool {
+        *self == BeyondTrack::Refuse
+    }
 }
 
 impl ShipSpec {
@@ -134,6 +160,13 @@ impl ShipSpec {
                 ));
             }
         } else {
+            if !self.beyond_track.is_refuse() {
+                return Err(t.err(
+                    "beyond_track",
+                    "applies to a recorded track only (ship.track_file): a schedule of legs \
+                     is defined at every time",
+                ));
+            }
             match self.speed_kn {
                 None => {
                     return Err(t.err("speed_kn", "missing: the ship's speed in knots (> 0)"));

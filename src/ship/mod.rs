@@ -28,11 +28,11 @@ mod schedule;
 
 use nalgebra::Vector2;
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::scenario::Scenario;
 use crate::units;
 
-pub use crate::scenario::{FieldError, Leg, TurnDirection};
+pub use crate::scenario::{BeyondTrack, FieldError, Leg, TurnDirection};
 pub use navtrack::NavTrack;
 pub use schedule::Schedule;
 
@@ -99,19 +99,143 @@ impl Scenario {
     }
 
     /// The ship trajectory: the recorded track when `ship.track_file` is set, else the legs.
+    /// A recorded track must cover [`Scenario::ship_time_span`] unless
+    /// `ship.beyond_track = "extend"` ([`Scenario::trajectory_over`]).
     pub fn trajectory(&self) -> Result<Box<dyn Trajectory>> {
+        let (t0, t1) = self.ship_time_span();
+        self.trajectory_over(t0, t1)
+    }
+
+    /// The times the simulating commands need the ship at: from 0 to the later of
+    /// `simulation.duration_s` and the last sensor sample (when there is a `[sensor]`).
+    pub fn ship_time_span(&self) -> (f64, f64) {
+        let last_sample = self
+            .sensor
+            .as_ref()
+            .map_or(0.0, |s| s.start_s + (s.samples.max(1) - 1) as f64 * s.interval_s);
+        (0.0, self.simulation.duration_s.max(last_sample))
+    }
+
+    /// The ship trajectory for times `t0 ..= t1`: a recorded track that does not cover them
+    /// is refused (an [`crate::Error::Invalid`] on `ship.beyond_track` naming the track's
+    /// span, the span needed and what to add) unless `ship.beyond_track = "extend"`; then it
+    /// is extended in straight lines, and [`Scenario::ship_track_extension`] says by how
+    /// much (the binary prints that on standard error).
+    pub fn trajectory_over(&self, t0: f64, t1: f64) -> Result<Box<dyn Trajectory>> {
+        match self.recorded_track()? {
+            Some(track) => {
+                let ext = TrackExtension::of(&track, self.track_file_name(), t0, t1);
+                if let Some(ext) = ext
+                    && self.ship.beyond_track == BeyondTrack::Refuse
+                {
+                    return Err(Error::invalid(
+                        &self.source.name,
+                        "ship.beyond_track",
+                        format!(
+                            "the recorded track {} covers t = {} to {} s but t = {} to {} s is \
+                             needed: add beyond_track = \"extend\" to [ship] to extend it in \
+                             straight lines ({}), or give a track that covers these times",
+                            ext.file,
+                            ext.first_fix_s,
+                            ext.last_fix_s,
+                            t0,
+                            t1,
+                            ext.lengths()
+                        ),
+                    ));
+                }
+                Ok(Box::new(track))
+            }
+            None => Ok(Box::new(self.schedule()?)),
+        }
+    }
+
+    /// How far the recorded track (`ship.track_file`) must be extended to cover `t0 ..= t1`:
+    /// `None` when it covers them or when the ship is a schedule of legs.
+    pub fn ship_track_extension(&self, t0: f64, t1: f64) -> Result<Option<TrackExtension>> {
+        Ok(self
+            .recorded_track()?
+            .and_then(|track| TrackExtension::of(&track, self.track_file_name(), t0, t1)))
+    }
+
+    fn track_file_name(&self) -> String {
+        self.ship
+            .track_file
+            .as_ref()
+            .map_or(String::new(), |f| f.display().to_string())
+    }
+
+    fn recorded_track(&self) -> Result<Option<NavTrack>> {
         match &self.ship.track_file {
             Some(file) => {
                 let path = match &self.source.dir {
                     Some(dir) if file.is_relative() => dir.join(file),
                     _ => file.clone(),
                 };
-                Ok(Box::new(NavTrack::from_csv_path(
+                Ok(Some(NavTrack::from_csv_path(
                     &path,
                     self.ship.track_sigma_m,
                 )?))
             }
-            None => Ok(Box::new(self.schedule()?)),
+            None => Ok(None),
         }
+    }
+}
+
+/// How far a recorded navigation track is extended in straight lines to cover the times a
+/// command needs (`ship.beyond_track = "extend"`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrackExtension {
+    /// The track file, as written in the scenario.
+    pub file: String,
+    /// The first fix's time, s.
+    pub first_fix_s: f64,
+    /// The last fix's time, s.
+    pub last_fix_s: f64,
+    /// Extension before the first fix, s (0 when none).
+    pub before_s: f64,
+    /// Extension after the last fix, s (0 when none).
+    pub after_s: f64,
+}
+
+impl TrackExtension {
+    fn of(track: &NavTrack, file: String, t0: f64, t1: f64) -> Option<TrackExtension> {
+        let times = track.times();
+        let (first, last) = (times[0], times[times.len() - 1]);
+        let before_s = (first - t0).max(0.0);
+        let after_s = (t1 - last).max(0.0);
+        (before_s > 0.0 || after_s > 0.0).then_some(TrackExtension {
+            file,
+            first_fix_s: first,
+            last_fix_s: last,
+            before_s,
+            after_s,
+        })
+    }
+
+    /// The extension's lengths in words: `"1740 s after the last fix"`, ...
+    pub fn lengths(&self) -> String {
+        let mut parts = Vec::new();
+        if self.before_s > 0.0 {
+            parts.push(format!("{} s before the first fix", self.before_s));
+        }
+        if self.after_s > 0.0 {
+            parts.push(format!("{} s after the last fix", self.after_s));
+        }
+        parts.join(" and ")
+    }
+}
+
+impl std::fmt::Display for TrackExtension {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "warning: the recorded ship track {} (t = {} to {} s) is extended in straight \
+             lines by {} (ship.beyond_track = \"extend\")",
+            self.file,
+            self.first_fix_s,
+            self.last_fix_s,
+            self.lengths()
+        )
     }
 }
