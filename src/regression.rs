@@ -18,6 +18,39 @@
 //! `mse_pos_m2` and `sd_sq_pos_m2` carry what the standard error needs), produced once by a
 //! documented command and stored with the tests; a test that regenerates its golden table is
 //! not a regression test.
+//!
+//! # Example
+//!
+//! A study of built-in trackers checked the way a tracker developer's test checks one (the
+//! README's section *Writing your own statistical regression tests* is this text without the
+//! hidden lines; `tests/readme_snippets.rs` keeps the two the same):
+//!
+//! ```rust
+//! # use towed_tma::engagement::Engagement;
+//! # use towed_tma::montecarlo::{StudyReport, StudySpec, run_study};
+//! # use towed_tma::scenario::Scenario;
+//! # use towed_tma::sensor::SensorModel::{Cable, Wake};
+//! use towed_tma::regression::{PerStepTable, anees_within_interval, paired_better, rmse_against_golden};
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! # let golden_csv = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/golden/paper/per_step.csv");
+//! let golden = PerStepTable::from_csv_path(golden_csv.as_ref())?;
+//! // A study of another seed than the golden table's (towed_tma::montecarlo::run_study, or
+//! // run_study_with for your own trackers) and its StudyReport `r`
+//! let sc = Scenario::paper();
+//! let e = Engagement::from_scenario(&sc)?;
+//! let spec = StudySpec { seed: 7, runs: 0..2000, filters: vec!["ukf".into(), "gsckf".into()],
+//!                        sensors: vec![Cable, Wake], plan: false };
+//! let r = StudyReport::new(&e, &sc, &spec, run_study(&e, &spec, 0, &|_| {})?)?;
+//! // pairs are named by tracker name and sensor model
+//! let now = PerStepTable::from_report(&r);
+//! let ukf = now.pair("ukf", Cable).ok_or("no ukf/cable rows")?;
+//! rmse_against_golden("ukf/cable", ukf, golden.pair("ukf", Cable).ok_or("no golden rows")?, 4.0)?;
+//! paired_better(&r, ("ukf", Cable), ("ukf", Wake), 1e-3, false)?;   // squared final error
+//! let gsckf = now.pair("gsckf", Cable).ok_or("no gsckf/cable rows")?;
+//! anees_within_interval("gsckf/cable", gsckf, 4, 0.99, gsckf.len() - 1)?;   // the last sample
+//! # Ok(())
+//! # }
+//! ```
 
 use std::collections::BTreeMap;
 use std::fmt;
