@@ -90,13 +90,79 @@ pub enum SensorChoice {
     Recorded,
 }
 
-/// The prior means `track` starts from (the scenario's unless pinned).
+/// The prior means `track` starts from (the scenario's unless pinned), and the bearing noise
+/// it assumes.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PriorPins {
     /// Range, m.
     pub range_m: Option<f64>,
     /// Speed, knots.
     pub speed_kn: Option<f64>,
+    /// Bearing noise standard deviation, degrees (default: the scenario's
+    /// `sensor.bearing_sigma_deg`; needed when the scenario has no `[sensor]` table). It is
+    /// the measurement noise of every bearing and the bearing sd of the prior.
+    pub bearing_sigma_deg: Option<f64>,
+}
+
+/// The bearing noise standard deviation `track` assumes, degrees: `pins.bearing_sigma_deg`,
+/// else the scenario's `sensor.bearing_sigma_deg`, else an error naming both.
+pub fn bearing_sigma_deg(sc: &Scenario, pins: PriorPins) -> Result<f64> {
+    match (pins.bearing_sigma_deg, &sc.sensor) {
+        (Some(sd), _) => Ok(sd),
+        (None, Some(s)) => Ok(s.bearing_sigma_deg),
+        (None, None) => Err(Error::invalid(
+            &sc.source.name,
+            "sensor",
+            "missing: tracking needs the bearing noise, a [sensor] table with \
+             bearing_sigma_deg (or track --bearing-sigma-deg)",
+        )),
+    }
+}
+
+/// The scenario with its tow cable scoped so that the wake-following model puts the array CG
+/// `layback_m` metres behind the tow point along the ship's track (`track --layback-m`).
+///
+/// The wake-following model lays the chain on the ship's past track, so the CG's layback is
+/// its distance along the chain, `d_cg = T + a`: `T` the length of the sections ahead of the
+/// array, `a` the CG's distance behind the array's head (the array's own geometry, kept).
+/// Every section ahead of the array is scaled by `(layback_m - a) / T`; the error says the
+/// least layback possible when `layback_m <= a`.
+pub fn with_wake_layback(sc: &Scenario, layback_m: f64) -> Result<Scenario> {
+    let d_cg = wake_layback_m(sc);
+    let secs = &sc.cable.sections;
+    let ahead = secs.iter().position(|s| s.array).unwrap_or(secs.len());
+    let t: f64 = secs[..ahead].iter().map(|s| s.length_m).sum();
+    let a = d_cg - t;
+    if !(layback_m.is_finite() && layback_m > a && t > 0.0) {
+        return Err(Error::invalid(
+            "command line",
+            "--layback-m",
+            format!(
+                "must exceed {a:.1} m, the array CG's distance behind the array's head (got \
+                 {layback_m} m; the scenario's layback along the chain is {d_cg:.1} m)"
+            ),
+        ));
+    }
+    let f = (layback_m - a) / t;
+    let mut out = sc.clone();
+    for s in &mut out.cable.sections[..ahead] {
+        s.length_m *= f;
+    }
+    out.validate()?;
+    Ok(out)
+}
+
+/// The array CG's distance behind the tow point along the chain (the wake-following model's
+/// layback), m, of the tracker's cable model.
+pub fn wake_layback_m(sc: &Scenario) -> f64 {
+    let model = sc.tracker_chain_model();
+    let mut nodes = vec![Vector2::zeros()];
+    let mut d = 0.0;
+    for l in model.links() {
+        d += l.length;
+        nodes.push(Vector2::new(-d, 0.0));
+    }
+    -model.array_pose(&nodes).cg.x
 }
 
 /// The result of [`track_recorded`]: one estimate per bearing and the sensor positions used.
@@ -145,6 +211,18 @@ pub fn track_recorded(
                             .map_err(|e| Error::invalid(&input.name, e.field, e.message))?,
                     )
                 }
+                None if sc.ship.is_absent() => {
+                    return Err(Error::csv(
+                        &input.name,
+                        1,
+                        "header",
+                        format!(
+                            "no ship positions: the bearings have no ship_x_m,ship_y_m columns \
+                             and the scenario {} has no [ship] table; add either",
+                            sc.source.name
+                        ),
+                    ));
+                }
                 None if sc.ship.track_file.is_some() => {
                     let (t0, t1) = scenario_ship_span(input);
                     sc.trajectory_over(t0, t1)?
@@ -171,7 +249,8 @@ pub fn track_recorded(
             .collect()
         }
     };
-    let sd = units::deg_to_rad(sc.sensor_spec()?.bearing_sigma_deg);
+    let sd_deg = bearing_sigma_deg(sc, pins)?;
+    let sd = units::deg_to_rad(sd_deg);
     let bearings = input
         .t
         .iter()
@@ -182,7 +261,8 @@ pub fn track_recorded(
     let tr = &sc.tracker;
     let range = pins.range_m.unwrap_or(tr.prior_range_m);
     let speed = units::knots_to_mps(pins.speed_kn.unwrap_or(tr.prior_speed_kn));
-    let engagement_prior = crate::engagement::scenario_prior(sc)?.with_range_speed(range, speed);
+    let engagement_prior =
+        crate::engagement::tracker_prior(tr, sd_deg).with_range_speed(range, speed);
     let motion = crate::tracking::NearlyConstantVelocity::new(tr.process_noise_m2_s3)?;
     let ctx = TrackContext {
         prior: &engagement_prior,

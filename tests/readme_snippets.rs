@@ -16,7 +16,11 @@ fn doctest_visible_lines(src: &str) -> Vec<&str> {
         .position(|l| l.starts_with("```rust"))
         .expect("a ```rust block in the module docs")
         + 1;
-    let end = start + doc[start..].iter().position(|l| l.starts_with("```")).unwrap();
+    let end = start
+        + doc[start..]
+            .iter()
+            .position(|l| l.starts_with("```"))
+            .unwrap();
     doc[start..end]
         .iter()
         .copied()
@@ -29,7 +33,11 @@ fn readme_block(heading: &str) -> Vec<&'static str> {
     let at = README.find(heading).expect("heading in README");
     let lines: Vec<&str> = README[at..].lines().collect();
     let start = lines.iter().position(|l| l.starts_with("```rust")).unwrap() + 1;
-    let end = start + lines[start..].iter().position(|l| l.starts_with("```")).unwrap();
+    let end = start
+        + lines[start..]
+            .iter()
+            .position(|l| l.starts_with("```"))
+            .unwrap();
     assert!(
         !lines[start - 1].contains("ignore"),
         "the README's regression snippet must not be marked ignore"
@@ -42,5 +50,8 @@ fn the_readme_regression_snippet_is_the_regression_modules_doctest() {
     let doc = doctest_visible_lines(REGRESSION);
     let readme = readme_block("## Writing your own statistical regression tests");
     assert!(doc.len() > 5, "{doc:?}");
-    assert_eq!(readme, doc, "README.md and the doctest of src/regression.rs differ");
+    assert_eq!(
+        readme, doc,
+        "README.md and the doctest of src/regression.rs differ"
+    );
 }

@@ -21,11 +21,9 @@ fn scenario(dir: &Path, ship_extra: &str) -> PathBuf {
         nav.push_str(&format!("{t},{},{}\n", v * t * sx, v * t * sy));
     }
     std::fs::write(dir.join("nav.csv"), nav).unwrap();
-    let paper = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/scenarios/paper.toml"
-    ))
-    .unwrap();
+    let paper =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/paper.toml"))
+            .unwrap();
     let start = paper.find("[ship]").unwrap();
     let end = paper.find("[cable]").unwrap();
     let text = format!(
@@ -83,7 +81,11 @@ fn a_short_track_is_refused_by_every_command_by_default() {
     // The planner needs a schedule of legs: it refuses any recorded track.
     let o = run(&["plan"], &sc);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("not a recorded track"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("not a recorded track"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]
@@ -172,12 +174,10 @@ fn a_track_that_covers_the_span_needs_no_option_and_extend_needs_a_track() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
 
-    let paper = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/scenarios/paper.toml"
-    ))
-    .unwrap()
-    .replace("[ship]\n", "[ship]\nbeyond_track = \"extend\"\n");
+    let paper =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/paper.toml"))
+            .unwrap()
+            .replace("[ship]\n", "[ship]\nbeyond_track = \"extend\"\n");
     let legs = dir.path().join("legs.toml");
     std::fs::write(&legs, paper).unwrap();
     let o = run(&["simulate", "--out", "-"], &legs);

@@ -80,6 +80,10 @@ impl CsvOutArg {
     }
 }
 
+/// The default filter of `track`, `plan` and `plot engagement --sensor`: the best one of the
+/// README's main table (the Gaussian-sum cubature filter).
+pub const DEFAULT_FILTER: &str = "gsckf";
+
 /// Value parser of a flag naming one built-in tracker (`--filter ukf`): the registry's
 /// names, each with its description in the help.
 pub fn tracker_name() -> PossibleValuesParser {

@@ -36,7 +36,7 @@ pub struct PlanArgs {
     #[arg(long, default_value_t = 0)]
     run: u64,
     /// The tracker whose estimate is used.
-    #[arg(long, value_parser = tracker_name(), default_value = "gsckf")]
+    #[arg(long, value_parser = tracker_name(), default_value = super::common::DEFAULT_FILTER)]
     filter: String,
     /// The sensor-position model that tracker is told.
     #[arg(long, value_enum, default_value = "cable")]

@@ -9,9 +9,7 @@ use towed_tma::report::plot;
 use towed_tma::sensor::{self, SensorModel};
 use towed_tma::tracking::Tracker;
 
-use super::common::{
-    ScenarioArg, bad_flag, nonneg_f64, note_wrote, positive_f64, tracker_list_help,
-};
+use super::common::{ScenarioArg, nonneg_f64, note_wrote, positive_f64, tracker_list_help};
 
 /// The pictures `plot` draws.
 #[derive(Subcommand, Debug)]
@@ -52,6 +50,7 @@ pub struct PlotEngagementArgs {
     ))]
     filter: Option<String>,
     /// The sensor-position model(s) those filters are told (ship, wake, cable; default cable).
+    /// Without --filter: the default filter, gsckf.
     #[arg(long, value_name = "S")]
     sensor: Option<String>,
 }
@@ -97,9 +96,16 @@ fn engagement(a: &PlotEngagementArgs) -> anyhow::Result<()> {
         .as_deref()
         .map(|s| sensor::parse_models(s, "--sensor"))
         .transpose()?;
-    if filters.is_none() && sensors.is_some() {
-        return Err(bad_flag("--sensor", "needs --filter").into());
-    }
+    let filters = match (filters, &sensors) {
+        (None, Some(_)) => {
+            eprintln!(
+                "plot engagement: --sensor without --filter draws the default filter {}",
+                super::common::DEFAULT_FILTER
+            );
+            Some(vec![super::common::DEFAULT_FILTER.to_string()])
+        }
+        (f, _) => f,
+    };
     let mut e = plot::Engagement::from_scenario(&sc, &opts)?;
     if let Some(filters) = filters {
         let sensors = sensors.unwrap_or(vec![SensorModel::Cable]);

@@ -5,11 +5,12 @@ use std::path::PathBuf;
 use clap::Args;
 
 use towed_tma::engagement::registry;
-use towed_tma::recorded::{self, PriorPins, RecordedBearings, SensorChoice};
+use towed_tma::recorded::{self, RecordedBearings, SensorChoice};
 use towed_tma::scenario::Scenario;
 use towed_tma::sensor::SensorModel;
 
-use super::common::{CsvOutArg, ScenarioArg, SensorArg, positive_f64, tracker_name};
+use super::common::{CsvOutArg, DEFAULT_FILTER, ScenarioArg, SensorArg, tracker_name};
+use super::track_tuning::TuningArgs;
 
 /// The flags of `track`.
 #[derive(Args, Debug)]
@@ -20,24 +21,20 @@ pub struct TrackArgs {
     #[command(flatten)]
     scenario: ScenarioArg,
     /// Filter.
-    #[arg(long, value_parser = tracker_name(), default_value = "gsckf")]
+    #[arg(long, value_parser = tracker_name(), default_value = DEFAULT_FILTER)]
     filter: String,
     /// Where the sensor is (default: recorded when the file has sensor columns, else cable).
     #[arg(long, value_enum)]
     sensor: Option<SensorArg>,
-    /// Prior range mean, metres (default: the scenario's tracker.prior_range_m).
-    #[arg(long, value_name = "R", value_parser = positive_f64)]
-    prior_range_m: Option<f64>,
-    /// Prior speed mean, knots (default: the scenario's tracker.prior_speed_kn).
-    #[arg(long, value_name = "S", value_parser = positive_f64)]
-    prior_speed_kn: Option<f64>,
+    #[command(flatten)]
+    tuning: TuningArgs,
     #[command(flatten)]
     out: CsvOutArg,
 }
 
 /// Runs `track`: reads --bearings, runs the filter and writes the estimates to --out.
 pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
-    let sc = a.scenario.load()?;
+    let scenario = a.scenario.load()?;
     let input = RecordedBearings::from_path(&a.bearings)?;
     let sensor = match a.sensor.map(SensorArg::model) {
         Some(Some(m)) => SensorChoice::Model(m),
@@ -45,10 +42,9 @@ pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
         None if input.sensor.is_some() => SensorChoice::Recorded,
         None => SensorChoice::Model(SensorModel::Cable),
     };
-    let pins = PriorPins {
-        range_m: a.prior_range_m,
-        speed_kn: a.prior_speed_kn,
-    };
+    let wake = sensor == SensorChoice::Model(SensorModel::Wake);
+    let sc = a.tuning.apply(&scenario, wake)?;
+    let pins = a.tuning.pins();
     if input.ship.is_none() && matches!(sensor, SensorChoice::Model(_)) {
         let (t0, t1) = recorded::scenario_ship_span(&input);
         super::common::warn_track_extension(&sc, t0, t1)?;
@@ -56,19 +52,24 @@ pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
     let tracker = registry::builtin_tracker(&a.filter, &sc)?;
     let t = recorded::track_recorded(&sc, &input, tracker.as_ref(), sensor, pins)?;
     a.out.write(&recorded::track_csv(&t))?;
-    eprintln!("{}", assumptions(&sc, &input, &a.filter, sensor, pins));
+    eprintln!(
+        "{}",
+        assumptions(&sc, &input, &a.filter, sensor, &a.tuning)?
+    );
     Ok(())
 }
 
 /// What `track` assumed for the user, said on standard error: the tracker, where it was
-/// told the sensor is, whose ship track that came from, and the prior.
+/// told the sensor is, whose ship track that came from, the bearing noise, the prior and the
+/// process noise, and which of them came from the command line.
 fn assumptions(
     sc: &Scenario,
     input: &RecordedBearings,
     filter: &str,
     sensor: SensorChoice,
-    pins: PriorPins,
-) -> String {
+    tuning: &TuningArgs,
+) -> towed_tma::Result<String> {
+    let pins = tuning.pins();
     let scenario = format!("scenario {}", sc.name.as_deref().unwrap_or("(unnamed)"));
     let sensor = match sensor {
         SensorChoice::Recorded => "the recorded sensor_x_m,sensor_y_m columns".to_string(),
@@ -80,23 +81,31 @@ fn assumptions(
             } else {
                 format!("the ship track of {scenario}")
             };
-            format!("the {} model along {ship}", m.name())
+            let layback = if m == SensorModel::Wake {
+                format!(" (layback {:.1} m)", recorded::wake_layback_m(sc))
+            } else {
+                String::new()
+            };
+            format!("the {} model{layback} along {ship}", m.name())
         }
     };
     let tr = &sc.tracker;
-    format!(
-        "track: {filter} told the sensor position by {sensor}; prior range {} m (sd {} m), \
-         speed {} kn (sd {} kn), course sd {:.1} deg, process noise {} m^2/s^3 ({scenario}{})",
+    let given = tuning.given();
+    Ok(format!(
+        "track: {filter} told the sensor position by {sensor}; bearing sd {} deg; prior range \
+         {} m (sd {} m), speed {} kn (sd {} kn), course sd {:.1} deg, process noise {} \
+         m^2/s^3 ({scenario}{})",
+        recorded::bearing_sigma_deg(sc, pins)?,
         pins.range_m.unwrap_or(tr.prior_range_m),
         tr.prior_range_sigma_m,
         pins.speed_kn.unwrap_or(tr.prior_speed_kn),
         tr.prior_speed_sigma_kn,
         tr.prior_course_sigma_deg,
         tr.process_noise_m2_s3,
-        if pins.range_m.is_some() || pins.speed_kn.is_some() {
-            ", means from the command line"
+        if given.is_empty() {
+            String::new()
         } else {
-            ""
+            format!("; from the command line: {}", given.join(", "))
         }
-    )
+    ))
 }

@@ -38,7 +38,7 @@ use rand::Rng;
 
 use crate::error::{Error, Result};
 use crate::metrics::{self, RunMetrics, TrackLoss};
-use crate::scenario::{PriorMeans, Scenario};
+use crate::scenario::{PriorMeans, Scenario, TrackerSpec};
 use crate::sensor::{SensorGeometry, SensorModel};
 use crate::tracking::{
     BearingMeasurement, BearingModel, BearingPrior, Ekf, FilterFailure, NearlyConstantVelocity,
@@ -138,15 +138,24 @@ pub struct Engagement {
 /// replaces the means per run ([`BearingPrior::with_range_speed`]); `track` uses them, or
 /// the ones given on its command line.
 pub fn scenario_prior(sc: &Scenario) -> Result<BearingPrior> {
-    let tr = &sc.tracker;
-    Ok(BearingPrior {
+    Ok(tracker_prior(
+        &sc.tracker,
+        sc.sensor_spec()?.bearing_sigma_deg,
+    ))
+}
+
+/// The initiation prior of a `[tracker]` table with a bearing noise standard deviation of
+/// `bearing_sigma_deg` degrees ([`scenario_prior`] with the `[sensor]` table's; `track`
+/// also takes it from its command line, for a scenario without `[sensor]`).
+pub fn tracker_prior(tr: &TrackerSpec, bearing_sigma_deg: f64) -> BearingPrior {
+    BearingPrior {
         range_m: tr.prior_range_m,
         range_sd_m: tr.prior_range_sigma_m,
         speed_mps: units::knots_to_mps(tr.prior_speed_kn).max(f64::MIN_POSITIVE),
         speed_sd_mps: units::knots_to_mps(tr.prior_speed_sigma_kn),
         course_sd_rad: units::deg_to_rad(tr.prior_course_sigma_deg),
-        bearing_sd_rad: units::deg_to_rad(sc.sensor_spec()?.bearing_sigma_deg),
-    })
+        bearing_sd_rad: units::deg_to_rad(bearing_sigma_deg),
+    }
 }
 
 impl Engagement {

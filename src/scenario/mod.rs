@@ -161,7 +161,9 @@ pub struct Scenario {
     /// Water.
     #[serde(default)]
     pub water: WaterSpec,
-    /// Ship.
+    /// Ship (optional at load time: [`ShipSpec::is_absent`]; the commands that need it say
+    /// so).
+    #[serde(default)]
     pub ship: ShipSpec,
     /// Towed cable and array.
     pub cable: CableSpec,

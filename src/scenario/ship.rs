@@ -90,6 +90,10 @@ fn default_direction() -> TurnDirection {
 
 /// The ship (tow point). Every key is optional (the defaults are those of `Default`), but
 /// without `track_file` the speed and course are required.
+///
+/// The whole table is optional too: a scenario without `[ship]` (or with an empty one) loads,
+/// for `track` on bearings that carry their own ship columns; a command that needs the
+/// scenario's ship then fails naming the missing table ([`ShipSpec::is_absent`]).
 #[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ShipSpec {
@@ -148,7 +152,16 @@ impl ShipSpec {
         )
     }
 
+    /// Whether the scenario gives no ship at all (no `[ship]` table, or an empty one): every
+    /// key at its default.
+    pub fn is_absent(&self) -> bool {
+        *self == ShipSpec::default()
+    }
+
     pub(super) fn validate(&self, t: &Table) -> Result<()> {
+        if self.is_absent() {
+            return Ok(());
+        }
         t.finite("x_m", self.x_m, "m")?;
         t.finite("y_m", self.y_m, "m")?;
         t.finite_nonneg("track_sigma_m", self.track_sigma_m, "m")?;

@@ -94,6 +94,7 @@ pub trait Trajectory: Send + Sync {
 impl Scenario {
     /// The legs as a closed-form schedule (when no recorded track is given).
     pub fn schedule(&self) -> Result<Schedule> {
+        self.require_ship()?;
         let (start, speed_mps, course_deg, legs) = self.ship.schedule_inputs();
         Schedule::new(start, speed_mps, course_deg, &legs).map_err(|e| self.field_err("ship", e))
     }
@@ -109,10 +110,9 @@ impl Scenario {
     /// The times the simulating commands need the ship at: from 0 to the later of
     /// `simulation.duration_s` and the last sensor sample (when there is a `[sensor]`).
     pub fn ship_time_span(&self) -> (f64, f64) {
-        let last_sample = self
-            .sensor
-            .as_ref()
-            .map_or(0.0, |s| s.start_s + (s.samples.max(1) - 1) as f64 * s.interval_s);
+        let last_sample = self.sensor.as_ref().map_or(0.0, |s| {
+            s.start_s + (s.samples.max(1) - 1) as f64 * s.interval_s
+        });
         (0.0, self.simulation.duration_s.max(last_sample))
     }
 
@@ -122,6 +122,7 @@ impl Scenario {
     /// is extended in straight lines, and [`Scenario::ship_track_extension`] says by how
     /// much (the binary prints that on standard error).
     pub fn trajectory_over(&self, t0: f64, t1: f64) -> Result<Box<dyn Trajectory>> {
+        self.require_ship()?;
         match self.recorded_track()? {
             Some(track) => {
                 let ext = TrackExtension::of(&track, self.track_file_name(), t0, t1);
@@ -156,6 +157,19 @@ impl Scenario {
         Ok(self
             .recorded_track()?
             .and_then(|track| TrackExtension::of(&track, self.track_file_name(), t0, t1)))
+    }
+
+    /// An error naming the missing `[ship]` table when the scenario has none.
+    pub fn require_ship(&self) -> Result<()> {
+        if self.ship.is_absent() {
+            return Err(Error::invalid(
+                &self.source.name,
+                "ship",
+                "missing: this command needs the ship's track, a [ship] table with speed_kn, \
+                 course_deg (and legs) or a recorded track_file",
+            ));
+        }
+        Ok(())
     }
 
     fn track_file_name(&self) -> String {
