@@ -8,6 +8,8 @@
 
 use nalgebra::Vector2;
 
+pub mod plausibility;
+
 use crate::csvio::{NumericTable, fmt_f64};
 use crate::engagement::{Engagement, RunDraw};
 use crate::error::{Error, Result};
@@ -24,8 +26,12 @@ pub struct RecordedBearings {
     pub name: String,
     /// Times, s (strictly increasing).
     pub t: Vec<f64>,
-    /// Bearings, mathematical radians.
+    /// Bearings, mathematical radians (counter-clockwise from east), converted from
+    /// [`RecordedBearings::bearing_deg`].
     pub bearing: Vec<f64>,
+    /// The bearings as read from the `bearing_deg` column: nautical degrees (clockwise from
+    /// north), in [-360, 360]; kept for the unit checks ([`plausibility`]).
+    pub bearing_deg: Vec<f64>,
     /// Recorded ship positions, when given.
     pub ship: Option<Vec<Vector2<f64>>>,
     /// Recorded sensor positions, when given.
@@ -69,6 +75,7 @@ impl RecordedBearings {
                 .iter()
                 .map(|&d| units::nautical_deg_to_math_rad(d))
                 .collect(),
+            bearing_deg: t.column("bearing_deg").to_vec(),
             ship: pair("ship_x_m", "ship_y_m"),
             sensor: pair("sensor_x_m", "sensor_y_m"),
         })

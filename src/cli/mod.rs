@@ -12,4 +12,5 @@ pub mod plot;
 pub mod simulate;
 pub mod steady;
 pub mod track;
+pub mod track_checks;
 pub mod track_tuning;

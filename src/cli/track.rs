@@ -5,11 +5,12 @@ use std::path::PathBuf;
 use clap::Args;
 
 use towed_tma::engagement::registry;
-use towed_tma::recorded::{self, RecordedBearings, SensorChoice};
+use towed_tma::recorded::{self, RecordedBearings, SensorChoice, plausibility};
 use towed_tma::scenario::Scenario;
 use towed_tma::sensor::SensorModel;
 
 use super::common::{CsvOutArg, DEFAULT_FILTER, ScenarioArg, SensorArg, tracker_name};
+use super::track_checks;
 use super::track_tuning::TuningArgs;
 
 /// The flags of `track`.
@@ -28,6 +29,10 @@ pub struct TrackArgs {
     sensor: Option<SensorArg>,
     #[command(flatten)]
     tuning: TuningArgs,
+    /// Turn the unit plausibility warnings (radians or mathematical degrees in bearing_deg,
+    /// minutes in t_s, a mean NIS far from 1) into errors: exit 2, nothing written.
+    #[arg(long)]
+    strict: bool,
     #[command(flatten)]
     out: CsvOutArg,
 }
@@ -50,12 +55,24 @@ pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
         super::common::warn_track_extension(&sc, t0, t1)?;
     }
     let tracker = registry::builtin_tracker(&a.filter, &sc)?;
+    let mut findings = plausibility::input_checks(&sc, &input);
+    track_checks::refuse_if_strict(&findings, a.strict, &input.name)?;
     let t = recorded::track_recorded(&sc, &input, tracker.as_ref(), sensor, pins)?;
+    findings.extend(plausibility::run_checks(
+        &sc,
+        &input,
+        tracker.as_ref(),
+        sensor,
+        pins,
+        &t,
+    )?);
+    track_checks::refuse_if_strict(&findings, a.strict, &input.name)?;
     a.out.write(&recorded::track_csv(&t))?;
     eprintln!(
         "{}",
         assumptions(&sc, &input, &a.filter, sensor, &a.tuning)?
     );
+    track_checks::warn(&findings, &input.name);
     Ok(())
 }
 
