@@ -31,7 +31,9 @@ pub struct SensorPose {
     pub t: f64,
     /// Position, m.
     pub position: Vector2<f64>,
-    /// Axis heading, radians (mathematical).
+    /// Axis heading (direction from tail to head), mathematical radians (counter-clockwise
+    /// from east; `units::math_rad_to_nautical_deg` gives the nautical one). For a sensor at
+    /// the ship: the ship's course over ground, also mathematical radians.
     pub heading: f64,
 }
 

@@ -145,8 +145,8 @@ pub struct ArrayPose {
     pub head: Vector2<f64>,
     /// Tail of the array, m.
     pub tail: Vector2<f64>,
-    /// Direction of the array axis from tail to head (the way it is towed), radians,
-    /// mathematical.
+    /// Direction of the array axis from tail to head (the way it is towed), mathematical
+    /// radians (counter-clockwise from east), in (-pi, pi].
     pub heading: f64,
 }
 

@@ -121,7 +121,9 @@ pub fn straight_initial_state(model: &ChainModel, ship_at_t0: &ShipState) -> Vec
 pub struct Sample {
     /// Ship state.
     pub ship: ShipState,
-    /// Link angles (mathematical, radians).
+    /// Link angles, mathematical radians (counter-clockwise from east) of each link's
+    /// direction going aft: `p_{k+1} = p_k + l_k (cos theta_k, sin theta_k)`
+    /// ([`super::ChainModel::nodes`]); `theta_k + pi` is the link's heading towards the ship.
     pub theta: Vec<f64>,
     /// Link angular rates, rad/s.
     pub thetadot: Vec<f64>,

@@ -129,7 +129,9 @@ pub enum Start3 {
 pub struct Sample3 {
     /// Ship state.
     pub ship: ShipState,
-    /// Coordinates `[psi; phi]` (radians, length 2N).
+    /// Coordinates `[psi; phi]` (radians, length 2N): `psi_k` the link's yaw going aft,
+    /// mathematical (counter-clockwise from east seen from above), `phi_k` its pitch below the
+    /// horizontal (module docs of `cable::chain3d`).
     pub q: Vec<f64>,
     /// Rates `[psidot; phidot]` (rad/s, length 2N).
     pub qdot: Vec<f64>,

@@ -34,7 +34,9 @@ use crate::ship::ShipState;
 /// The settled chain at constant tow velocity.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Equilibrium3 {
-    /// Chart coordinates `[psi; phi]` of the links (length 2N, zero rates).
+    /// Chart coordinates `[psi; phi]` of the links (length 2N, zero rates): yaw going aft in
+    /// mathematical radians (counter-clockwise from east), pitch below the horizontal in
+    /// radians.
     pub q: Vec<f64>,
     /// Node positions `p_0` (tow point) .. `p_N` (z depth below the surface), m.
     pub nodes: Vec<Vector3<f64>>,

@@ -118,7 +118,7 @@ pub struct Engagement {
     pub truth_motion: NearlyConstantVelocity,
     /// The filters' motion model.
     pub filter_motion: NearlyConstantVelocity,
-    /// Bearing noise standard deviation, rad.
+    /// Bearing noise standard deviation, rad (a spread: no direction convention).
     pub bearing_sd: f64,
     /// The prior's standard deviations (its range and speed are set per run).
     pub prior: BearingPrior,

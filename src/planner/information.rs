@@ -86,7 +86,7 @@ pub struct ArraySample {
     pub t: f64,
     /// Array centre of gravity, m.
     pub cg: Vector2<f64>,
-    /// Axis heading (tail to head), mathematical radians.
+    /// Axis heading (tail to head), mathematical radians (counter-clockwise from east).
     pub heading: f64,
     /// Total bend of the array `Phi`, radians (see the module docs).
     pub bend: f64,

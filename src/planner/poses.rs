@@ -160,6 +160,7 @@ pub(crate) struct Placement {
     pub direction: TurnDirection,
     pub start: f64,
     pub p_start: Vector2<f64>,
+    /// The course before the turn, mathematical radians (counter-clockwise from east).
     pub course: f64,
 }
 

@@ -167,7 +167,8 @@ pub struct PathComparison {
     pub max_at_s: f64,
     /// RMS CG distance, m.
     pub rms_m: f64,
-    /// Largest heading difference, degrees (when both files have headings).
+    /// Largest difference between the two files' nautical headings, degrees in [0, 180] (when
+    /// both files have headings).
     pub max_heading_deg: Option<f64>,
 }
 
