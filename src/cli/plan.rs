@@ -36,7 +36,7 @@ pub struct PlanArgs {
     #[arg(long, default_value_t = 0)]
     run: u64,
     /// The tracker whose estimate is used.
-    #[arg(long, value_parser = tracker_name(), default_value = "gsckf")]
+    #[arg(long, value_parser = tracker_name(), default_value = super::common::DEFAULT_FILTER)]
     filter: String,
     /// The sensor-position model that tracker is told.
     #[arg(long, value_enum, default_value = "cable")]
@@ -82,6 +82,7 @@ pub fn run(a: &PlanArgs) -> anyhow::Result<()> {
         sc.source.name
     );
     sc.validate()?;
+    super::common::warn_simulation_track_extension(&sc)?;
     let sensor = a.sensor.model();
     let planner = Planner::from_scenario(&sc)?;
     let e = Engagement::from_scenario(&sc)?;

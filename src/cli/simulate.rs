@@ -113,6 +113,7 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<()> {
     let mut sc = a.scenario.load()?;
     a.overrides().apply(&mut sc);
     sc.validate()?;
+    super::common::warn_simulation_track_extension(&sc)?;
     let model = sc.chain_model();
     let ship = sc.trajectory()?;
     let times = sc.output_times();
