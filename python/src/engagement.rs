@@ -7,7 +7,7 @@ use pyo3::types::PyDict;
 
 use towed_tma::engagement::{Engagement, registry};
 use towed_tma::metrics::{self, RunMetrics};
-use towed_tma::recorded::{self, PriorPins, RecordedBearings, SensorChoice};
+use towed_tma::recorded::{self, PriorPins, RecordedBearings, SensorChoice, plausibility};
 use towed_tma::sensor::SensorModel;
 use towed_tma::tracking::{NearlyConstantVelocity, TrackPoint};
 
@@ -313,11 +313,14 @@ fn measure_csv(
     .map_err(|e| py_err(None, e))
 }
 
-/// `towed-tma track`'s CSV: the built-in tracker `filter` on the recorded bearings `text`
-/// (a bearings CSV called `name` in messages); `sensor` one of ship, wake, cable, recorded,
-/// or none for the CLI's default (recorded when the file has sensor columns, else cable).
+/// `towed-tma track`'s CSV and its warnings: the built-in tracker `filter` on the recorded
+/// bearings `text` (a bearings CSV called `name` in messages); `sensor` one of ship, wake,
+/// cable, recorded, or none for the CLI's default (recorded when the file has sensor
+/// columns, else cable). The warnings are the CLI's: the ship track's extension, and the
+/// library's unit plausibility checks (`strict`: those are an error instead, as `--strict`).
 #[pyfunction]
-#[pyo3(signature = (scenario, text, name, filter, sensor, prior_range_m, prior_speed_kn))]
+#[pyo3(signature = (scenario, text, name, filter, sensor, prior_range_m, prior_speed_kn,
+                    bearing_sigma_deg, strict))]
 #[allow(clippy::too_many_arguments)]
 fn track_csv(
     py: Python<'_>,
@@ -328,7 +331,9 @@ fn track_csv(
     sensor: Option<&str>,
     prior_range_m: Option<f64>,
     prior_speed_kn: Option<f64>,
-) -> PyResult<String> {
+    bearing_sigma_deg: Option<f64>,
+    strict: bool,
+) -> PyResult<(String, Vec<String>)> {
     let sc = &scenario.sc;
     let input = RecordedBearings::parse(text, name).map_err(|e| py_err(Some("bearings"), e))?;
     let sensor = match sensor {
@@ -355,16 +360,67 @@ fn track_csv(
             ));
         }
     }
+    if let Some(x) = bearing_sigma_deg
+        && !(x.is_finite() && x > 0.0 && x < 90.0)
+    {
+        return Err(bad_arg(
+            "bearing_sigma_deg",
+            format!("must be a standard deviation in (0, 90) degrees (got {x})"),
+        ));
+    }
     let pins = PriorPins {
         range_m: prior_range_m,
         speed_kn: prior_speed_kn,
+        bearing_sigma_deg,
     };
     let tracker = registry::builtin_tracker(filter, sc).map_err(|e| py_err(Some("filter"), e))?;
-    py.detach(|| {
-        let t = recorded::track_recorded(sc, &input, tracker.as_ref(), sensor, pins)?;
-        Ok(recorded::track_csv(&t))
-    })
-    .map_err(|e| py_err(None, e))
+    let strict_err = |findings: &[plausibility::Implausible]| -> PyResult<()> {
+        match findings.first() {
+            Some(first) if strict => {
+                let all: Vec<&str> = findings.iter().map(|f| f.message.as_str()).collect();
+                Err(bad_arg(
+                    "bearings",
+                    format!(
+                        "{}: {}: {} (strict: nothing returned)",
+                        input.name,
+                        first.column,
+                        all.join("; ")
+                    ),
+                ))
+            }
+            _ => Ok(()),
+        }
+    };
+    let mut warnings = Vec::new();
+    if input.ship.is_none()
+        && matches!(sensor, SensorChoice::Model(_))
+        && !sc.ship.beyond_track.is_refuse()
+    {
+        let (t0, t1) = recorded::scenario_ship_span(&input);
+        if let Some(ext) = sc
+            .ship_track_extension(t0, t1)
+            .map_err(|e| py_err(Some("scenario"), e))?
+        {
+            warnings.push(ext.to_string());
+        }
+    }
+    let mut findings = plausibility::input_checks(sc, &input);
+    strict_err(&findings)?;
+    let (t, more) = py
+        .detach(|| {
+            let t = recorded::track_recorded(sc, &input, tracker.as_ref(), sensor, pins)?;
+            let more = plausibility::run_checks(sc, &input, tracker.as_ref(), sensor, pins, &t)?;
+            Ok((t, more))
+        })
+        .map_err(|e| py_err(None, e))?;
+    findings.extend(more);
+    strict_err(&findings)?;
+    warnings.extend(
+        findings
+            .iter()
+            .map(|f| format!("{}: {}: {}", input.name, f.column, f.message)),
+    );
+    Ok((recorded::track_csv(&t), warnings))
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -163,3 +163,10 @@ def test_pandas_frames_when_asked():
                frame=True).summary
     assert isinstance(df, pd.DataFrame)
     assert list(df["filter"]) == ["ekf"]
+
+
+def test_track_bearing_sigma_equals_cli(cli, tmp_path):
+    f = tmp_path / "b.csv"
+    f.write_text(tt.measure(seed=2, run=1, csv=True))
+    want = cli("track", "--bearings", f, "--filter", "ekf", "--bearing-sigma-deg", 2)
+    assert tt.track(f, filter="ekf", bearing_sigma_deg=2.0, csv=True).encode() == want

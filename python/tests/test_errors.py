@@ -106,3 +106,12 @@ def test_interpreter_survives_every_error():
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
     assert p.stdout.strip() == "7"
+
+
+def test_implausible_units_warn_or_refuse_with_strict():
+    m = tt.measure(HULL, 1, 0)
+    m["bearing_deg"] = np.radians(m["bearing_deg"])  # radians in a degrees column
+    with pytest.warns(UserWarning, match="bearing_deg"):
+        tt.track(m, HULL, filter="ekf")
+    with pytest.raises(ValueError, match="argument 'bearings': <bearings>: bearing_deg: .*strict"):
+        tt.track(m, HULL, filter="ekf", strict=True)

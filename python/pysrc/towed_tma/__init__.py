@@ -279,6 +279,8 @@ def track(
     sensor: Optional[str] = None,
     prior_range_m: Optional[float] = None,
     prior_speed_kn: Optional[float] = None,
+    bearing_sigma_deg: Optional[float] = None,
+    strict: bool = False,
     csv: bool = False,
     frame: Optional[bool] = None,
 ):
@@ -286,7 +288,11 @@ def track(
 
     ``bearings`` a CSV path, CSV text, or a table of columns (e.g. ``measure(...)``'s);
     ``sensor`` ``ship``, ``wake``, ``cable`` or ``recorded`` (default, as the CLI: recorded
-    when the bearings have ``sensor_x_m,sensor_y_m``, else cable). Returns the ``track``
+    when the bearings have ``sensor_x_m,sensor_y_m``, else cable). The CLI's warnings (unit
+    plausibility, a ship track extended) are Python warnings; ``strict=True`` makes the
+    plausibility findings a ``ValueError`` (``--strict``). The other tuning flags of the CLI
+    are the scenario keys they are named after: ``scenario.set("tracker.prior_range_sigma_m",
+    ...)``. Returns the ``track``
     CSV's columns (``t_s``, ``x_m``, ``y_m``, ..., ``nis``; NaN where the CSV cell is
     empty)."""
     sc = _scenario("scenario", scenario)
@@ -295,7 +301,7 @@ def track(
         raise InputError(f"argument 'filter': must be a str (got {type(filter).__name__})")
     if sensor is not None and not isinstance(sensor, str):
         raise InputError(f"argument 'sensor': must be a str (got {type(sensor).__name__})")
-    out = _native.track_csv(
+    out, notes = _native.track_csv(
         sc,
         text,
         name,
@@ -303,7 +309,11 @@ def track(
         sensor,
         _float("prior_range_m", prior_range_m),
         _float("prior_speed_kn", prior_speed_kn),
+        _float("bearing_sigma_deg", bearing_sigma_deg),
+        bool(strict),
     )
+    for n in notes:
+        warnings.warn(f"track: {n}", stacklevel=2)
     return out if csv else _columns(out, frame)
 
 
