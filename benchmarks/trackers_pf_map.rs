@@ -5,11 +5,18 @@
 //! timed loop (the same run as `benchmarks/filters.rs` and as
 //! `tools/crosscheck/python/pf_numpy.py`); the output buffer is reused.
 //!
+//! Times are the benchmark thread's CPU time (`benchmarks/common/cpu_time.rs`), not wall
+//! time: the machine is shared, and the load inflates wall time.
+//!
 //! Run with `cargo bench --bench trackers_pf_map -- --warm-up-time 1 --measurement-time 3`.
 
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+
+#[path = "common/cpu_time.rs"]
+mod cpu_time;
+use cpu_time::ThreadCpuTime;
 use towed_tma::tracking::{
     BatchMap, GaussianTracker, MapConfig, MpEkf, NearlyConstantVelocity, ParticleFilter, PfConfig,
     RunStream, SigmaPointKf, TrackContext, TrackPoint, Tracker, run_tracker_into,
@@ -19,7 +26,7 @@ use towed_tma::tracking::{
 mod hull_run;
 use hull_run::hull_bearings;
 
-fn bench_one(c: &mut Criterion, label: &str, tracker: &dyn Tracker) {
+fn bench_one(c: &mut Criterion<ThreadCpuTime>, label: &str, tracker: &dyn Tracker) {
     let (bearings, prior) = hull_bearings();
     let motion = NearlyConstantVelocity::new(9e-6).unwrap();
     let mut out: Vec<TrackPoint<1>> = Vec::with_capacity(bearings.len());
@@ -36,7 +43,7 @@ fn bench_one(c: &mut Criterion, label: &str, tracker: &dyn Tracker) {
     });
 }
 
-fn trackers(c: &mut Criterion) {
+fn trackers(c: &mut Criterion<ThreadCpuTime>) {
     let ukf = SigmaPointKf::unscented(1.0, 2.0, -1.0).unwrap();
     bench_one(c, "ukf_30_samples", &GaussianTracker::new("ukf", ukf));
     bench_one(c, "mpekf_30_samples", &MpEkf::new("mpekf"));
@@ -46,5 +53,9 @@ fn trackers(c: &mut Criterion) {
     bench_one(c, "pf_4096_30_samples", &pf);
 }
 
-criterion_group!(benches, trackers);
+criterion_group! {
+    name = benches;
+    config = Criterion::default().with_measurement(ThreadCpuTime);
+    targets = trackers
+}
 criterion_main!(benches);

@@ -138,9 +138,13 @@ impl PfConfig {
 ///
 /// # Randomness, layout and cost
 ///
-/// Every random number comes from [`TrackContext::rng_for`] with the tracker's name (a
-/// ChaCha8 stream keyed by the study's seed, the run and the name): the filter is
-/// bit-identical on any thread, in any shard, whichever other trackers run. The particles
+/// Every random number comes from eight xoshiro256++ generators seeded from
+/// [`TrackContext::rng_for`] with the tracker's name (a ChaCha8 stream keyed by the study's
+/// seed, the run and the name): the filter is bit-identical on any thread, in any shard,
+/// whichever other trackers run. The normals are drawn eight at a time by a branch-free
+/// Box-Muller transform (its polynomials accurate to rounding), a loop the compiler
+/// vectorises like the others; the generator and the transform are described in
+/// `src/tracking/pf/rng.rs`. The particles
 /// are stored as a structure of arrays (`x`, `y`, `vx`, `vy`, log-weights: separate
 /// `Vec<f64>`s), and the normals a step needs are drawn into a buffer first, so that the
 /// propagation, weighting and kernel loops are plain loops over slices that the compiler
@@ -182,7 +186,7 @@ impl Tracker for ParticleFilter {
         first: &BearingMeasurement,
     ) -> Result<Box<dyn TrackerRun + 'a>> {
         let prior = ctx.prior.initiate(first.value[0], &first.model.sensor)?;
-        let mut rng = ctx.rng_for(&self.name);
+        let mut rng = ParticleRng::from_rng(&mut ctx.rng_for(&self.name));
         let cloud = ParticleCloud::from_gaussian(&prior, self.config.particles, &mut rng)?;
         let summary = cloud.moments("particle filter: initial moments")?;
         Ok(Box::new(PfRun {
@@ -200,7 +204,7 @@ impl Tracker for ParticleFilter {
 struct PfRun {
     config: PfConfig,
     motion: NearlyConstantVelocity,
-    rng: rand_chacha::ChaCha8Rng,
+    rng: ParticleRng,
     cloud: ParticleCloud,
     t_s: f64,
     summary: GaussianState,
@@ -210,11 +214,11 @@ struct PfRun {
 impl TrackerRun for PfRun {
     fn step(&mut self, m: &BearingMeasurement) -> Result<()> {
         let dt = m.t_s - self.t_s;
-        self.cloud.propagate(&self.motion, dt, &mut self.rng);
-        let innovation = self
-            .cloud
-            .weight_bearing(m.value[0], &m.model.sensor, m.model.sd_rad)?;
-        self.summary = self.cloud.finish_update(&self.config, &mut self.rng)?;
+        let bearing = (m.value[0], &m.model.sensor, m.model.sd_rad);
+        let (innovation, summary) =
+            self.cloud
+                .step_bearing(&self.config, &self.motion, dt, bearing, &mut self.rng)?;
+        self.summary = summary;
         self.innovation = Some(innovation);
         self.t_s = m.t_s;
         Ok(())
@@ -238,9 +242,11 @@ impl TrackerRun for PfRun {
 }
 
 mod cloud;
+mod rng;
 use cloud::ParticleCloud;
 #[cfg(test)]
 use cloud::{atan2_lane, exp_neg};
+use rng::ParticleRng;
 
 #[cfg(test)]
 mod tests;

@@ -3,8 +3,6 @@
 //! regularisation kernel), with the branch-free `atan2` and `exp` they vectorise with.
 
 use nalgebra::Vector2;
-use rand::Rng;
-use rand_distr::{Distribution, StandardNormal};
 
 use crate::error::{Error, Result};
 
@@ -13,6 +11,7 @@ use super::super::models::MotionModel;
 use super::super::ncv::NearlyConstantVelocity;
 use super::super::state::{GaussianState, StateMatrix, StateVector, all_finite, check_spd};
 use super::PfConfig;
+use super::rng::ParticleRng;
 
 /// A weighted particle set in structure-of-arrays form, with the buffers its steps reuse.
 #[derive(Debug, Clone)]
@@ -29,6 +28,8 @@ pub(crate) struct ParticleCloud {
     noise: Vec<f64>,
     /// Scratch: residuals, and the copies made by resampling.
     scratch: [Vec<f64>; 4],
+    /// Scratch for resampling: `marks[k]` counts the particles whose copies end at `k`.
+    marks: Vec<u32>,
     /// Effective sample size after the last normalisation.
     pub(crate) ess: f64,
     /// A kernel covariance `h^2 S` whose Gaussian move is still to be drawn (with the next
@@ -36,16 +37,16 @@ pub(crate) struct ParticleCloud {
     pending: Option<StateMatrix>,
 }
 
-/// Fills `buf` with standard normals from `rng` (the ziggurat method of `rand_distr`).
-fn fill_normals<R: Rng + ?Sized>(buf: &mut [f64], rng: &mut R) {
-    for v in buf.iter_mut() {
-        *v = StandardNormal.sample(rng);
-    }
+/// Fills `buf` with standard normals from `rng` (the vectorised Box-Muller transform of
+/// [`ParticleRng`]).
+#[inline(always)]
+fn fill_normals(buf: &mut [f64], rng: &mut ParticleRng) {
+    rng.fill_normals_generic(buf);
 }
 
 /// `sum_i a_i b_i` with four partial sums (so that the loop vectorises; the order of the
 /// additions is fixed, so the result is the same on every machine).
-#[inline]
+#[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     let mut acc = [0.0f64; 4];
     let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
@@ -60,7 +61,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// `sum_i w_i (a_i - m)^2` with four partial sums (see [`dot`]).
-#[inline]
+#[inline(always)]
 fn weighted_sq_dev(a: &[f64], w: &[f64], m: f64) -> f64 {
     let mut acc = [0.0f64; 4];
     let (ca, cw) = (a.chunks_exact(4), w.chunks_exact(4));
@@ -76,7 +77,7 @@ fn weighted_sq_dev(a: &[f64], w: &[f64], m: f64) -> f64 {
 }
 
 /// `sum_i a_i` with four partial sums (see [`dot`]).
-#[inline]
+#[inline(always)]
 fn sum(a: &[f64]) -> f64 {
     let mut acc = [0.0f64; 4];
     let c = a.chunks_exact(4);
@@ -90,7 +91,7 @@ fn sum(a: &[f64]) -> f64 {
 }
 
 /// `max_i a_i` with four running maxima (NaN-free input; see [`dot`]).
-#[inline]
+#[inline(always)]
 fn max(a: &[f64]) -> f64 {
     let mut acc = [f64::NEG_INFINITY; 4];
     let c = a.chunks_exact(4);
@@ -140,10 +141,10 @@ pub(crate) fn atan2_lane(y: f64, x: f64) -> f64 {
 impl ParticleCloud {
     /// `n` particles drawn from `state` (mean + L e, L the Cholesky factor of the
     /// covariance), equal weights.
-    pub(crate) fn from_gaussian<R: Rng + ?Sized>(
+    pub(crate) fn from_gaussian(
         state: &GaussianState,
         n: usize,
-        rng: &mut R,
+        rng: &mut ParticleRng,
     ) -> Result<Self> {
         let chol = super::super::state::cholesky(state.cov, "particle filter: prior covariance")?;
         let mut c = ParticleCloud {
@@ -155,10 +156,11 @@ impl ParticleCloud {
             w: vec![1.0 / n as f64; n],
             noise: vec![0.0; 4 * n],
             scratch: [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]],
+            marks: vec![0; n + 1],
             ess: n as f64,
             pending: None,
         };
-        fill_normals(&mut c.noise, rng);
+        rng.fill_normals(&mut c.noise);
         c.x.fill(state.mean[0]);
         c.y.fill(state.mean[1]);
         c.vx.fill(state.mean[2]);
@@ -174,6 +176,7 @@ impl ParticleCloud {
 
     /// `x^i += s L e^i` with `e^i` the normals in the noise buffer (column `k` of the
     /// noise for component `k`) and `L` lower triangular.
+    #[inline(always)]
     fn add_correlated_noise(&mut self, l: &StateMatrix, s: f64) {
         let n = self.len();
         let (e0, rest) = self.noise.split_at(n);
@@ -199,11 +202,12 @@ impl ParticleCloud {
 
     /// Propagates every particle over `dt` through the NCV model with a draw of its process
     /// noise (step 1 of the algorithm of [`ParticleFilter`]).
-    pub(crate) fn propagate<R: Rng + ?Sized>(
+    #[inline(always)]
+    pub(crate) fn propagate(
         &mut self,
         motion: &NearlyConstantVelocity,
         dt: f64,
-        rng: &mut R,
+        rng: &mut ParticleRng,
     ) {
         let q = motion.q;
         let n = self.len();
@@ -251,6 +255,7 @@ impl ParticleCloud {
     /// Adds the bearing log-likelihood of `z` (taken at `sensor`, noise `sd`) to every
     /// log-weight (step 2), and returns the innovation from the predicted-measurement
     /// moments (as [`ParticleFilter`] describes). Does not normalise.
+    #[inline(always)]
     pub(crate) fn weight_bearing(
         &mut self,
         z: f64,
@@ -292,6 +297,63 @@ impl ParticleCloud {
         })
     }
 
+    /// One update of the filter with the bearing `z` taken at `sensor` (noise `sd`) after
+    /// `dt`: propagate, weight, normalise, summarise, and resample and regularise when due
+    /// (steps 1 to 5 of [`super::ParticleFilter`]). Returns the innovation and the summary.
+    ///
+    /// On x86-64 processors with AVX2 the same code is compiled a second time with AVX2
+    /// enabled (four doubles per register instead of two) and chosen at run time. The
+    /// results are the same bits either way: the loops use integer operations and
+    /// correctly rounded IEEE operations on separate lanes only (Rust never fuses a
+    /// multiply and an add, and no sum is reassociated), whatever the vector width
+    /// (tested).
+    pub(crate) fn step_bearing(
+        &mut self,
+        config: &PfConfig,
+        motion: &NearlyConstantVelocity,
+        dt: f64,
+        (z, sensor, sd): (f64, &Vector2<f64>, f64),
+        rng: &mut ParticleRng,
+    ) -> Result<(Innovation<1>, GaussianState)> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor supports AVX2 (checked just above).
+            return unsafe { self.step_bearing_avx2(config, motion, dt, (z, sensor, sd), rng) };
+        }
+        self.step_bearing_generic(config, motion, dt, (z, sensor, sd), rng)
+    }
+
+    /// [`ParticleCloud::step_bearing`] compiled with AVX2 (an `unsafe fn`: the caller
+    /// checks that the processor supports AVX2).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn step_bearing_avx2(
+        &mut self,
+        config: &PfConfig,
+        motion: &NearlyConstantVelocity,
+        dt: f64,
+        bearing: (f64, &Vector2<f64>, f64),
+        rng: &mut ParticleRng,
+    ) -> Result<(Innovation<1>, GaussianState)> {
+        self.step_bearing_generic(config, motion, dt, bearing, rng)
+    }
+
+    /// The portable body of [`ParticleCloud::step_bearing`].
+    #[inline(always)]
+    pub(crate) fn step_bearing_generic(
+        &mut self,
+        config: &PfConfig,
+        motion: &NearlyConstantVelocity,
+        dt: f64,
+        (z, sensor, sd): (f64, &Vector2<f64>, f64),
+        rng: &mut ParticleRng,
+    ) -> Result<(Innovation<1>, GaussianState)> {
+        self.propagate(motion, dt, rng);
+        let innovation = self.weight_bearing(z, sensor, sd)?;
+        let summary = self.finish_update(config, rng)?;
+        Ok((innovation, summary))
+    }
+
     /// Adds `loglik(x, y, vx, vy)` to every log-weight (a general likelihood; the tests'
     /// linear-Gaussian problem).
     #[cfg(test)]
@@ -308,6 +370,7 @@ impl ParticleCloud {
 
     /// Normalises the log-weights (step 3) into `w` and `logw`; returns the ESS.
     /// `Err(NonFinite)` if a log-weight is NaN or every weight vanished.
+    #[inline(always)]
     pub(crate) fn normalise(&mut self) -> Result<f64> {
         if !all_finite(&self.logw) {
             return Err(Error::NonFinite {
@@ -334,33 +397,64 @@ impl ParticleCloud {
     /// over the particles accumulating `sum w d` and `sum w d d^T` of the offsets `d` from
     /// the first particle (a shift inside the cloud, so the subtraction
     /// `E[d d^T] - E[d] E[d]^T` loses only a digit or two).
+    #[inline(always)]
     pub(crate) fn moments(&self, context: &str) -> Result<GaussianState> {
         let (x0, y0, u0, v0) = (self.x[0], self.y[0], self.vx[0], self.vy[0]);
-        let mut s = [0.0f64; 14];
-        let it = self
-            .x
-            .iter()
-            .zip(&self.y)
-            .zip(self.vx.iter().zip(&self.vy))
-            .zip(&self.w);
-        for (((x, y), (u, v)), w) in it {
+        // Four interleaved partial sums per accumulator (particles i = 4j + l go to lane
+        // l), added in a fixed order at the end: the loop vectorises, and the result is
+        // the same on every machine.
+        let mut acc = [[0.0f64; 4]; 14];
+        let n4 = self.len() / 4 * 4;
+        let add = |acc: &mut [[f64; 4]; 14], l: usize, x: f64, y: f64, u: f64, v: f64, w: f64| {
             let (a, b, c, d) = (x - x0, y - y0, u - u0, v - v0);
             let (wa, wb, wc, wd) = (w * a, w * b, w * c, w * d);
-            s[0] += wa;
-            s[1] += wb;
-            s[2] += wc;
-            s[3] += wd;
-            s[4] += wa * a;
-            s[5] += wa * b;
-            s[6] += wa * c;
-            s[7] += wa * d;
-            s[8] += wb * b;
-            s[9] += wb * c;
-            s[10] += wb * d;
-            s[11] += wc * c;
-            s[12] += wc * d;
-            s[13] += wd * d;
+            let terms = [
+                wa,
+                wb,
+                wc,
+                wd,
+                wa * a,
+                wa * b,
+                wa * c,
+                wa * d,
+                wb * b,
+                wb * c,
+                wb * d,
+                wc * c,
+                wc * d,
+                wd * d,
+            ];
+            for (k, t) in terms.into_iter().enumerate() {
+                acc[k][l] += t;
+            }
+        };
+        let it = self.x[..n4]
+            .chunks_exact(4)
+            .zip(self.y[..n4].chunks_exact(4))
+            .zip(
+                self.vx[..n4]
+                    .chunks_exact(4)
+                    .zip(self.vy[..n4].chunks_exact(4)),
+            )
+            .zip(self.w[..n4].chunks_exact(4));
+        for (((x, y), (u, v)), w) in it {
+            for l in 0..4 {
+                add(&mut acc, l, x[l], y[l], u[l], v[l], w[l]);
+            }
         }
+        for i in n4..self.len() {
+            add(
+                &mut acc,
+                i - n4,
+                self.x[i],
+                self.y[i],
+                self.vx[i],
+                self.vy[i],
+                self.w[i],
+            );
+        }
+        let s: [f64; 14] =
+            std::array::from_fn(|k| (acc[k][0] + acc[k][1]) + (acc[k][2] + acc[k][3]));
         let m = [s[0], s[1], s[2], s[3]];
         let second = [
             [s[4], s[5], s[6], s[7]],
@@ -380,10 +474,11 @@ impl ParticleCloud {
 
     /// Steps 3 to 5 after the weighting: normalise, summarise, and resample and regularise
     /// if the ESS is below the threshold. Returns the summary (step 4).
-    pub(crate) fn finish_update<R: Rng + ?Sized>(
+    #[inline(always)]
+    pub(crate) fn finish_update(
         &mut self,
         config: &PfConfig,
-        rng: &mut R,
+        rng: &mut ParticleRng,
     ) -> Result<GaussianState> {
         let ess = self.normalise()?;
         let summary = self.moments("particle filter: weighted moments")?;
@@ -398,34 +493,47 @@ impl ParticleCloud {
     }
 
     /// Systematic resampling (Kitagawa 1996): one uniform `u0 ~ U[0, 1/N)`; the `k`-th new
-    /// particle is the first `j` whose cumulative weight exceeds `u0 + k/N`. Every
+    /// particle is the first `j` whose cumulative weight `C_j` exceeds `u0 + k/N`. Every
     /// particle is copied `floor(N w^j)` or `ceil(N w^j)` times. Weights become `1/N`.
-    pub(crate) fn resample_systematic<R: Rng + ?Sized>(&mut self, rng: &mut R) {
-        use rand::RngExt;
+    ///
+    /// Without a data-dependent branch: the copies of particle `j` end at
+    /// `e_j = ceil(N C_j - N u0)` (clamped to `[0, N]`: the number of `k >= 0` with
+    /// `u0 + k/N < C_j`), so the `k`-th new particle is `#{j : e_j <= k}`, a running sum of
+    /// the counts `marks[e] = #{j : e_j = e}`.
+    #[inline(always)]
+    pub(crate) fn resample_systematic(&mut self, rng: &mut ParticleRng) {
         let n = self.len();
-        let step = 1.0 / n as f64;
-        let mut u = rng.random::<f64>() * step;
-        let mut j = 0;
-        let mut cum = self.w[0];
+        let nf = n as f64;
+        let step = 1.0 / nf;
+        let shift = rng.uniform();
+        self.marks.fill(0);
+        let mut cum = 0.0;
+        for &w in &self.w {
+            cum += w;
+            // ceil(y) for y in [0, n]: the truncation, plus one if it was inexact.
+            let y = (cum * nf - shift).clamp(0.0, nf);
+            let t = y as u32;
+            let e = t + u32::from((t as f64) < y);
+            self.marks[e as usize] += 1;
+        }
         let [sx, sy, svx, svy] = &mut self.scratch;
-        for k in 0..n {
-            while u >= cum && j + 1 < n {
-                j += 1;
-                cum += self.w[j];
-            }
-            sx[k] = self.x[j];
-            sy[k] = self.y[j];
-            svx[k] = self.vx[j];
-            svy[k] = self.vy[j];
-            u += step;
+        let mut j = 0u32;
+        let last = (n - 1) as u32;
+        for (k, &m) in self.marks[..n].iter().enumerate() {
+            j += m;
+            let i = j.min(last) as usize;
+            sx[k] = self.x[i];
+            sy[k] = self.y[i];
+            svx[k] = self.vx[i];
+            svy[k] = self.vy[i];
         }
         std::mem::swap(&mut self.x, sx);
         std::mem::swap(&mut self.y, sy);
         std::mem::swap(&mut self.vx, svx);
         std::mem::swap(&mut self.vy, svy);
         self.w.fill(step);
-        self.logw.fill(-(n as f64).ln());
-        self.ess = n as f64;
+        self.logw.fill(-nf.ln());
+        self.ess = nf;
     }
 
     /// The kernel move of step 5: `x^i += h D e^i` (or the shrunk form), `D D^T` the
@@ -434,6 +542,7 @@ impl ParticleCloud {
     /// together with the process noise (see [`ParticleCloud::propagate`]): the particles
     /// reach the next weighting with the same distribution, from four normals each instead
     /// of eight.
+    #[inline(always)]
     fn regularise(&mut self, before: &GaussianState, h: f64, shrink: bool) -> Result<()> {
         // The factor must exist (checked here, so that a degenerate set is an error now).
         super::super::state::cholesky(before.cov, "particle filter: kernel covariance")?;

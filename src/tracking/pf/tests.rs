@@ -92,6 +92,45 @@ fn bit_identical_per_stream() {
     assert_ne!(a.last().unwrap().state, c.last().unwrap().state);
 }
 
+/// The run-time choice of the AVX2 build (where the processor has AVX2) gives the same bits
+/// as the portable build, step by step: particles, summaries and innovations (an odd
+/// particle count, so that the loops' remainders run too).
+#[test]
+fn the_avx2_build_gives_the_same_bits_as_the_portable_one() {
+    let b = bearings();
+    let prior = BearingPrior::literature(6000.0, 2.0, 0.02);
+    let motion = NearlyConstantVelocity::new(1e-6).unwrap();
+    let config = PfConfig::with_particles(1001);
+    let start = prior.initiate(b[0].value[0], &b[0].model.sensor).unwrap();
+    let mut rng = ParticleRng::from_rng(&mut ChaCha8Rng::seed_from_u64(5));
+    let mut a = ParticleCloud::from_gaussian(&start, config.particles, &mut rng).unwrap();
+    let (mut c, mut rc) = (a.clone(), rng.clone());
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let mut resampled = 0;
+    for w in b.windows(2) {
+        let dt = w[1].t_s - w[0].t_s;
+        let m = (w[1].value[0], &w[1].model.sensor, w[1].model.sd_rad);
+        let (ia, sa) = a.step_bearing(&config, &motion, dt, m, &mut rng).unwrap();
+        let (ic, sc) = c
+            .step_bearing_generic(&config, &motion, dt, m, &mut rc)
+            .unwrap();
+        assert_eq!(bits(sa.mean.as_slice()), bits(sc.mean.as_slice()));
+        assert_eq!(bits(sa.cov.as_slice()), bits(sc.cov.as_slice()));
+        assert_eq!(ia.nis.to_bits(), ic.nis.to_bits());
+        for (p, q) in [
+            (&a.x, &c.x),
+            (&a.y, &c.y),
+            (&a.vx, &c.vx),
+            (&a.vy, &c.vy),
+            (&a.logw, &c.logw),
+        ] {
+            assert_eq!(bits(p), bits(q));
+        }
+        resampled += usize::from(a.ess == a.len() as f64);
+    }
+    assert!(resampled > 0, "the comparison covers resampling");
+}
+
 #[test]
 fn rejects_bad_config() {
     assert!(ParticleFilter::new("pf", PfConfig::with_particles(4)).is_err());
@@ -117,7 +156,7 @@ fn rejects_bad_config() {
 #[test]
 fn systematic_resampling_preserves_the_mean_in_expectation() {
     let n = 200;
-    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut rng = ParticleRng::from_rng(&mut ChaCha8Rng::seed_from_u64(11));
     let state = GaussianState::new(
         StateVector::new(1.0, -2.0, 0.5, 0.25),
         StateMatrix::from_diagonal(&StateVector::new(4.0, 1.0, 0.25, 0.01)),
@@ -131,7 +170,7 @@ fn systematic_resampling_preserves_the_mean_in_expectation() {
     let mut means = Vec::with_capacity(reps);
     for r in 0..reps {
         let mut c = base.clone();
-        let mut rng = ChaCha8Rng::seed_from_u64(1000 + r as u64);
+        let mut rng = ParticleRng::from_rng(&mut ChaCha8Rng::seed_from_u64(1000 + r as u64));
         c.resample_systematic(&mut rng);
         // Copy counts: floor or ceil of N w.
         for j in 0..n {
@@ -178,7 +217,7 @@ fn linear_gaussian_error(config: &PfConfig, seed: u64) -> f64 {
         (205.0, 7.0),
         (222.0, 15.0),
     ];
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut rng = ParticleRng::from_rng(&mut ChaCha8Rng::seed_from_u64(seed));
     let mut cloud = ParticleCloud::from_gaussian(&prior, config.particles, &mut rng).unwrap();
     let mut kf = prior;
     let mut last = None;

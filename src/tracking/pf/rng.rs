@@ -1,0 +1,344 @@
+//! The particle filter's random numbers: [`ParticleRng`], eight xoshiro256++ generators
+//! advanced in lock-step, and standard normals from them by a branch-free Box-Muller
+//! transform, so that the loops that draw a step's normals vectorise.
+
+use rand::Rng;
+
+/// Generators advanced together (one SIMD lane each when the loops vectorise).
+pub(crate) const LANES: usize = 8;
+
+/// Eight xoshiro256++ generators (Blackman & Vigna, "Scrambled linear pseudorandom number
+/// generators", ACM TOMS 47(4), 2021) in structure-of-arrays form, and the normals drawn
+/// from them.
+///
+/// # The generator
+///
+/// Each lane keeps a 256-bit state `s0..s3` and returns `rotl(s0 + s3, 23) + s0`, then
+/// advances by `t = s1 << 17; s2 ^= s0; s3 ^= s1; s1 ^= s2; s0 ^= s3; s2 ^= t;
+/// s3 = rotl(s3, 45)` (period `2^256 - 1`, passes BigCrush and PractRand). The 32 words
+/// of state are seeded from the tracker's own ChaCha8 stream
+/// ([`crate::tracking::TrackContext::rng_for`]), so the numbers depend on the study's
+/// seed, the run and the tracker's name only: bit-identical on any thread and in any shard.
+/// (Eight lanes seeded from a cryptographic generator do not overlap in any practical
+/// sense: each has a period of `2^256 - 1` and a run draws fewer than `2^30` numbers.)
+///
+/// # Normals
+///
+/// Two standard normals from two 64-bit words `a`, `b` (Box & Muller 1958):
+///
+/// ```text
+/// R = sqrt(-2 ln u),   u = 1 - f(a) in (0, 1]     (f: the top 52 bits as a fraction in [0, 1))
+/// (z1, z2) = (R cos phi, R sin phi),   phi uniform on [0, 2 pi)
+/// ```
+///
+/// with `phi` built from `b` without a reduction: `theta = (pi / 4) f(b)` in `[0, pi/4)`,
+/// `(c, s) = (cos theta, sin theta)`, swapped if bit 0 of `b` is set (the reflection in the
+/// diagonal, covering `[0, pi/2)`), then `c` and `s` negated by bits 1 and 2 (the other
+/// quadrants): a point uniform on the unit circle. `ln u` is `e ln 2 + ln m` with
+/// `u = 2^e m`, `m` in `[sqrt(1/2), sqrt 2)`, and `ln m = 2 atanh((m - 1) / (m + 1))` by its
+/// series through the 19th power (first omitted term below `3e-17`); `sin` and `cos` on
+/// `[0, pi/4]` by their Taylor series through the 15th and 16th powers (below `5e-17`).
+/// The smallest `u` is `2^-52`, so `|z| <= 8.49` (the normal's tail beyond has probability
+/// `2e-17`). Every operation is a select, not a branch, and a fill runs in passes over the
+/// whole buffer (see [`ParticleRng::fill_normals_generic`]), so the loops vectorise.
+#[derive(Debug, Clone)]
+pub(crate) struct ParticleRng {
+    s: [[u64; LANES]; 4],
+    /// Scratch: the words a fill of normals transforms.
+    words: Vec<u64>,
+}
+
+/// `x` in `[1, 2)` from the top 52 bits of `w`, minus one: a fraction in `[0, 1)` with 52
+/// random bits.
+#[inline(always)]
+fn fraction(w: u64) -> f64 {
+    f64::from_bits(0x3ff0_0000_0000_0000 | (w >> 12)) - 1.0
+}
+
+/// `ln u` for `u` in `(0, 1]` (normal numbers), branch-free (see [`ParticleRng`]).
+#[inline(always)]
+pub(crate) fn ln_unit(u: f64) -> f64 {
+    const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+    const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
+    const TWO52: f64 = 4_503_599_627_370_496.0;
+    let bits = u.to_bits();
+    // e + 1023 as a double, exactly: 2^52 + (biased exponent) - 2^52.
+    let biased = f64::from_bits(0x4330_0000_0000_0000 | (bits >> 52)) - TWO52;
+    let m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
+    let big = m > std::f64::consts::SQRT_2;
+    let m = if big { 0.5 * m } else { m };
+    let e = biased - if big { 1022.0 } else { 1023.0 };
+    let s = (m - 1.0) / (m + 1.0);
+    let s2 = s * s;
+    // atanh s = s (1 + s^2/3 + s^4/5 + ... + s^18/19).
+    let mut p = 1.0 / 19.0;
+    for k in (0..9).rev() {
+        p = 1.0 / (2 * k + 1) as f64 + s2 * p;
+    }
+    let ln_m = 2.0 * s * p;
+    e * LN2_HI + (e * LN2_LO + ln_m)
+}
+
+/// `(sin t, cos t)` for `t` in `[0, pi/4]`, by their Taylor series (see [`ParticleRng`]).
+#[inline(always)]
+pub(crate) fn sin_cos_octant(t: f64) -> (f64, f64) {
+    let t2 = t * t;
+    let sp = -t2 / 1_307_674_368_000.0 + 1.0 / 6_227_020_800.0;
+    let sp = t2 * sp + -1.0 / 39_916_800.0;
+    let sp = t2 * sp + 1.0 / 362_880.0;
+    let sp = t2 * sp + -1.0 / 5040.0;
+    let sp = t2 * sp + 1.0 / 120.0;
+    let sp = t2 * sp + -1.0 / 6.0;
+    let s = t * t2 * sp + t;
+    let cp = t2 / 20_922_789_888_000.0 + -1.0 / 87_178_291_200.0;
+    let cp = t2 * cp + 1.0 / 479_001_600.0;
+    let cp = t2 * cp + -1.0 / 3_628_800.0;
+    let cp = t2 * cp + 1.0 / 40_320.0;
+    let cp = t2 * cp + -1.0 / 720.0;
+    let cp = t2 * cp + 1.0 / 24.0;
+    let c = t2 * t2 * cp + (1.0 - 0.5 * t2);
+    (s, c)
+}
+
+impl ParticleRng {
+    /// The generator seeded with 32 words from `seeder` (a lane whose state came out all
+    /// zero, which has probability `2^-256`, is set to a fixed non-zero state).
+    pub(crate) fn from_rng<R: Rng + ?Sized>(seeder: &mut R) -> Self {
+        let mut s = [[0u64; LANES]; 4];
+        for lane in 0..LANES {
+            for word in s.iter_mut() {
+                word[lane] = seeder.next_u64();
+            }
+            if (0..4).all(|k| s[k][lane] == 0) {
+                s[0][lane] = 1;
+            }
+        }
+        ParticleRng {
+            s,
+            words: Vec::new(),
+        }
+    }
+
+    /// The generator with the given lane states (`s[k][lane]`), for tests.
+    #[cfg(test)]
+    pub(crate) fn from_state(s: [[u64; LANES]; 4]) -> Self {
+        ParticleRng {
+            s,
+            words: Vec::new(),
+        }
+    }
+
+    /// The next word of every lane.
+    #[inline(always)]
+    pub(crate) fn next_block(&mut self) -> [u64; LANES] {
+        let [s0, s1, s2, s3] = &mut self.s;
+        let mut out = [0u64; LANES];
+        for l in 0..LANES {
+            out[l] = s0[l]
+                .wrapping_add(s3[l])
+                .rotate_left(23)
+                .wrapping_add(s0[l]);
+            let t = s1[l] << 17;
+            s2[l] ^= s0[l];
+            s3[l] ^= s1[l];
+            s1[l] ^= s2[l];
+            s0[l] ^= s3[l];
+            s2[l] ^= t;
+            s3[l] = s3[l].rotate_left(45);
+        }
+        out
+    }
+
+    /// `R = sqrt(-2 ln u)` from the word `a` (see [`ParticleRng`]).
+    #[inline(always)]
+    fn radius(a: u64) -> f64 {
+        (-2.0 * ln_unit(1.0 - fraction(a))).sqrt()
+    }
+
+    /// The point `(cos phi, sin phi)` uniform on the circle from the word `b` (see
+    /// [`ParticleRng`]).
+    #[inline(always)]
+    fn direction(b: u64) -> (f64, f64) {
+        let theta = std::f64::consts::FRAC_PI_4 * fraction(b);
+        let (s, c) = sin_cos_octant(theta);
+        let swap = b & 1 != 0;
+        let (c, s) = if swap { (s, c) } else { (c, s) };
+        let c = f64::from_bits(c.to_bits() ^ ((b >> 1) & 1) << 63);
+        let s = f64::from_bits(s.to_bits() ^ ((b >> 2) & 1) << 63);
+        (c, s)
+    }
+
+    /// Fills `words` with the generator's output, `LANES` words (one per lane) at a time;
+    /// a partial last block is drawn whole and cut.
+    #[inline(always)]
+    fn fill_words(&mut self, words: &mut [u64]) {
+        let mut chunks = words.chunks_exact_mut(LANES);
+        for chunk in &mut chunks {
+            chunk.copy_from_slice(&self.next_block());
+        }
+        let rest = chunks.into_remainder();
+        if !rest.is_empty() {
+            let w = self.next_block();
+            rest.copy_from_slice(&w[..rest.len()]);
+        }
+    }
+
+    /// Fills `buf` with independent standard normals.
+    ///
+    /// On x86-64 processors with AVX2 the same code is compiled a second time with AVX2
+    /// enabled (four doubles per register instead of two) and chosen at run time. The
+    /// numbers are the same bits either way: the code uses only integer operations and
+    /// correctly rounded IEEE operations on separate lanes (Rust never fuses a multiply and
+    /// an add, and no sum is reassociated), whatever the vector width (tested).
+    pub(crate) fn fill_normals(&mut self, buf: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor supports AVX2 (checked just above).
+            unsafe { self.fill_normals_avx2(buf) };
+            return;
+        }
+        self.fill_normals_generic(buf);
+    }
+
+    /// [`ParticleRng::fill_normals`] compiled with AVX2 (an `unsafe fn`: the caller checks
+    /// that the processor supports AVX2).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn fill_normals_avx2(&mut self, buf: &mut [f64]) {
+        self.fill_normals_generic(buf);
+    }
+
+    /// The portable body of [`ParticleRng::fill_normals`]: in passes over the whole buffer
+    /// (the words, then the radii, then the directions), each a short loop that the
+    /// compiler vectorises and the processor overlaps from one element to the next. With
+    /// `m = ceil(len / 2)` pairs, pair `i` takes the words `i` and `m + i` and gives the
+    /// normals `i` and `m + i` (the last one dropped for an odd length).
+    #[inline(always)]
+    pub(crate) fn fill_normals_generic(&mut self, buf: &mut [f64]) {
+        let m = buf.len().div_ceil(2);
+        let mut words = std::mem::take(&mut self.words);
+        words.resize(2 * m, 0);
+        self.fill_words(&mut words);
+        let (a, b) = words.split_at(m);
+        let (lo, hi) = buf.split_at_mut(m);
+        for (z, &w) in lo.iter_mut().zip(a) {
+            *z = Self::radius(w);
+        }
+        // For an odd length the last pair's second normal has no place in `hi`.
+        let full = hi.len();
+        for ((z0, z1), &w) in lo[..full].iter_mut().zip(hi.iter_mut()).zip(b) {
+            let (c, s) = Self::direction(w);
+            let r = *z0;
+            *z0 = r * c;
+            *z1 = r * s;
+        }
+        if full < m {
+            lo[full] *= Self::direction(b[full]).0;
+        }
+        self.words = words;
+    }
+
+    /// A uniform number in `[0, 1)` (52 random bits; lane 0 of the next block).
+    pub(crate) fn uniform(&mut self) -> f64 {
+        fraction(self.next_block()[0])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    /// The reference implementation's first outputs from the state `{1, 2, 3, 4}` (the
+    /// test vector `rand_xoshiro` checks against the authors' C code), in every lane.
+    #[test]
+    fn xoshiro256pp_matches_the_reference_outputs() {
+        let mut g = ParticleRng::from_state([[1; LANES], [2; LANES], [3; LANES], [4; LANES]]);
+        let want: [u64; 6] = [
+            41_943_041,
+            58_720_359,
+            3_588_806_011_781_223,
+            3_591_011_842_654_386,
+            9_228_616_714_210_784_205,
+            9_973_669_472_204_895_162,
+        ];
+        for w in want {
+            assert_eq!(g.next_block(), [w; LANES]);
+        }
+    }
+
+    #[test]
+    fn ln_and_sin_cos_match_std() {
+        let mut worst_ln = 0.0f64;
+        for i in 1..=400_000u64 {
+            // Fractions over the whole range of u = 1 - f: 2^-52 .. 1.
+            let u = (i as f64 / 400_000.0).powi(60).max(f64::EPSILON * 0.5);
+            let e = (ln_unit(u) - u.ln()).abs() / u.ln().abs().max(1.0);
+            worst_ln = worst_ln.max(e);
+        }
+        assert_eq!(ln_unit(1.0), 0.0);
+        assert!(worst_ln < 4e-16, "ln: worst {worst_ln:e}");
+        let mut worst = 0.0f64;
+        for i in 0..=100_000 {
+            let t = std::f64::consts::FRAC_PI_4 * i as f64 / 100_000.0;
+            let (s, c) = sin_cos_octant(t);
+            worst = worst.max((s - t.sin()).abs()).max((c - t.cos()).abs());
+        }
+        assert!(worst < 4e-16, "sin/cos: worst {worst:e}");
+    }
+
+    /// The AVX2 build of the normals gives the same bits as the portable one.
+    #[test]
+    fn normals_are_the_same_bits_with_and_without_avx2() {
+        let mut a = ParticleRng::from_rng(&mut rand_chacha::ChaCha8Rng::seed_from_u64(3));
+        let mut b = a.clone();
+        let mut za = vec![0.0; 100_003];
+        let mut zb = vec![0.0; 100_003];
+        a.fill_normals(&mut za);
+        b.fill_normals_generic(&mut zb);
+        assert!(za.iter().zip(&zb).all(|(x, y)| x.to_bits() == y.to_bits()));
+    }
+
+    /// 2^20 normals against N(0, 1): the mean, variance and fourth moment within 5 of
+    /// their standard errors (1/sqrt(n), sqrt(2/n), sqrt(96/n)), the Kolmogorov-Smirnov
+    /// statistic below its 0.1 % critical value 1.95/sqrt(n), and the lag-one correlation
+    /// of the sequence (the buffer order the filter uses) within 5/sqrt(n) of zero.
+    #[test]
+    fn normals_are_standard_normal() {
+        let n = 1usize << 20;
+        let mut g = ParticleRng::from_rng(&mut rand_chacha::ChaCha8Rng::seed_from_u64(7));
+        let mut z = vec![0.0; n + 3];
+        g.fill_normals(&mut z);
+        z.truncate(n);
+        let nf = n as f64;
+        let m1 = z.iter().sum::<f64>() / nf;
+        let m2 = z.iter().map(|v| v * v).sum::<f64>() / nf;
+        let m4 = z.iter().map(|v| v.powi(4)).sum::<f64>() / nf;
+        assert!(m1.abs() < 5.0 / nf.sqrt(), "mean {m1}");
+        assert!((m2 - 1.0).abs() < 5.0 * (2.0 / nf).sqrt(), "variance {m2}");
+        assert!(
+            (m4 - 3.0).abs() < 5.0 * (96.0 / nf).sqrt(),
+            "fourth moment {m4}"
+        );
+        let lag1 = z.windows(2).map(|w| w[0] * w[1]).sum::<f64>() / nf;
+        assert!(lag1.abs() < 5.0 / nf.sqrt(), "lag-one correlation {lag1}");
+        let normal = statrs::distribution::Normal::new(0.0, 1.0).unwrap();
+        use statrs::distribution::ContinuousCDF;
+        let mut s = z.clone();
+        s.sort_by(f64::total_cmp);
+        let ks = s
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| {
+                let f = normal.cdf(v);
+                (f - i as f64 / nf)
+                    .abs()
+                    .max(((i + 1) as f64 / nf - f).abs())
+            })
+            .fold(0.0, f64::max);
+        assert!(ks < 1.95 / nf.sqrt(), "KS statistic {ks}");
+        assert!(z.iter().all(|v| v.abs() <= 8.5));
+        let u = g.uniform();
+        assert!((0.0..1.0).contains(&u));
+    }
+}
