@@ -111,13 +111,35 @@ pub struct RecordedTrack {
 /// Runs `tracker` (a built-in one, [`crate::engagement::registry::builtin_tracker`], or a
 /// user's) on recorded bearings, from the scenario's prior (with `pins`) and the trackers'
 /// motion model. Recorded bearings belong to no study: a tracker that draws random numbers
-/// gets the stream `RunStream { seed: 0, run: 0 }`.
+/// gets the stream `RunStream { seed: 0, run: 0 }` ([`track_recorded_with_stream`] chooses
+/// another).
 pub fn track_recorded(
     sc: &Scenario,
     input: &RecordedBearings,
     tracker: &dyn Tracker,
     sensor: SensorChoice,
     pins: PriorPins,
+) -> Result<RecordedTrack> {
+    track_recorded_with_stream(
+        sc,
+        input,
+        tracker,
+        sensor,
+        pins,
+        RunStream { seed: 0, run: 0 },
+    )
+}
+
+/// [`track_recorded`] with the random stream a tracker that draws random numbers is given
+/// ([`TrackContext::rng_for`](crate::tracking::TrackContext::rng_for) derives its numbers
+/// from it and the tracker's name).
+pub fn track_recorded_with_stream(
+    sc: &Scenario,
+    input: &RecordedBearings,
+    tracker: &dyn Tracker,
+    sensor: SensorChoice,
+    pins: PriorPins,
+    stream: RunStream,
 ) -> Result<RecordedTrack> {
     let sensors: Vec<Vector2<f64>> = match sensor {
         SensorChoice::Recorded => input.sensor.clone().ok_or_else(|| {
@@ -183,7 +205,7 @@ pub fn track_recorded(
     let ctx = TrackContext {
         prior: &engagement_prior,
         motion: &motion,
-        stream: RunStream { seed: 0, run: 0 },
+        stream,
     };
     let mut points = Vec::with_capacity(bearings.len());
     crate::tracking::run_tracker_into(tracker, ctx, &bearings, &mut points).map_err(Error::from)?;

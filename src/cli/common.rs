@@ -60,6 +60,47 @@ impl CsvOutArg {
     }
 }
 
+/// `--particles N`: the particle count of the particle filter `pf`, replacing the
+/// scenario's `[tracker.pf] particles` for this command.
+#[derive(Args, Debug)]
+pub struct ParticlesArg {
+    /// Particles of the particle filter pf (an integer >= 16; default: the scenario's
+    /// [tracker.pf] particles, else 4096).
+    #[arg(long, value_name = "N", value_parser = particle_count)]
+    particles: Option<usize>,
+}
+
+impl ParticlesArg {
+    /// Sets `[tracker.pf] particles` of `sc` to the flag's value, if given; says on standard
+    /// error that the flag has no effect when `pf` is not among `trackers` (`command` names
+    /// the subcommand).
+    pub fn apply<'a>(
+        &self,
+        command: &str,
+        sc: &mut Scenario,
+        trackers: impl IntoIterator<Item = &'a str>,
+    ) {
+        let Some(n) = self.particles else {
+            return;
+        };
+        sc.tracker.pf.particles = Some(n);
+        if !trackers.into_iter().any(|t| t == "pf") {
+            eprintln!("{command}: --particles {n} has no effect: pf is not among the trackers");
+        }
+    }
+}
+
+/// Value parser of `--particles`: an integer >= 16 (the particle filter's least).
+pub fn particle_count(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(n) if n >= 16 => Ok(n),
+        Ok(n) => Err(format!(
+            "{n} particles are too few: the particle filter needs at least 16"
+        )),
+        Err(_) => Err(format!("'{s}' is not a positive integer")),
+    }
+}
+
 /// Value parser of a flag naming one built-in tracker (`--filter ukf`): the registry's
 /// names, each with its description in the help.
 pub fn tracker_name() -> PossibleValuesParser {

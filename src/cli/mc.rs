@@ -9,7 +9,7 @@ use clap::Args;
 use towed_tma::engagement::{Engagement, registry};
 use towed_tma::montecarlo::{self, StudyReport, StudySpec};
 
-use super::common::{ScenarioArg, bad_flag, note_wrote, tracker_list_help};
+use super::common::{ParticlesArg, ScenarioArg, bad_flag, note_wrote, tracker_list_help};
 
 /// The flags of `mc`.
 #[derive(Args, Debug)]
@@ -44,6 +44,8 @@ pub struct McArgs {
     /// (extra rows marked `planned` in the table and the CSVs' `plan` column).
     #[arg(long)]
     plan: bool,
+    #[command(flatten)]
+    particles: ParticlesArg,
 }
 
 /// Parses `--shard I/K` into (I, K); the range check is the library's.
@@ -102,7 +104,9 @@ pub fn run(a: &McArgs) -> anyhow::Result<()> {
         }
         None => 0..a.runs,
     };
-    let sc = a.scenario.load()?;
+    let mut sc = a.scenario.load()?;
+    a.particles
+        .apply("mc", &mut sc, filters.iter().map(String::as_str));
     let engagement = Engagement::from_scenario(&sc)?;
     montecarlo::prepare_out_dir(&a.out)?;
     let spec = StudySpec {

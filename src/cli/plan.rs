@@ -10,7 +10,7 @@ use towed_tma::planner::{Criterion, Decision, Estimate, Outcome, Planner};
 use towed_tma::ship::TurnDirection;
 use towed_tma::{csvio, units};
 
-use super::common::{ModelArg, ScenarioArg, nonneg_f64, positive_f64, tracker_name};
+use super::common::{ModelArg, ParticlesArg, ScenarioArg, nonneg_f64, positive_f64, tracker_name};
 
 /// The flags of `plan`; the ones with no default replace the scenario's `[planner]` values.
 #[derive(Args, Debug)]
@@ -44,6 +44,8 @@ pub struct PlanArgs {
     /// Write the scenario with the chosen plan as its ship schedule ([[ship.legs]]) here.
     #[arg(long, value_name = "FILE")]
     write_scenario: Option<PathBuf>,
+    #[command(flatten)]
+    particles: ParticlesArg,
 }
 
 /// `--criterion`.
@@ -60,6 +62,7 @@ enum CriterionArg {
 /// with --write-scenario also writes the scenario flying the choice.
 pub fn run(a: &PlanArgs) -> anyhow::Result<()> {
     let mut sc = a.scenario.load()?;
+    a.particles.apply("plan", &mut sc, [a.filter.as_str()]);
     let mut spec = sc.planner_spec();
     if let Some(m) = a.at {
         spec.decision_time_s = m * 60.0;

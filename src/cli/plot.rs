@@ -10,7 +10,7 @@ use towed_tma::sensor::{self, SensorModel};
 use towed_tma::tracking::Tracker;
 
 use super::common::{
-    ScenarioArg, bad_flag, nonneg_f64, note_wrote, positive_f64, tracker_list_help,
+    ParticlesArg, ScenarioArg, bad_flag, nonneg_f64, note_wrote, positive_f64, tracker_list_help,
 };
 
 /// The pictures `plot` draws.
@@ -54,6 +54,8 @@ pub struct PlotEngagementArgs {
     /// The sensor-position model(s) those filters are told (ship, wake, cable; default cable).
     #[arg(long, value_name = "S")]
     sensor: Option<String>,
+    #[command(flatten)]
+    particles: ParticlesArg,
 }
 
 /// The flags of `plot study`.
@@ -80,7 +82,7 @@ pub fn run(c: &PlotCommand) -> anyhow::Result<()> {
 
 /// Draws the engagement, with one run's truth and estimates when --filter is given.
 fn engagement(a: &PlotEngagementArgs) -> anyhow::Result<()> {
-    let sc = a.scenario.load()?;
+    let mut sc = a.scenario.load()?;
     let opts = plot::EngagementOptions {
         snapshot_every_s: a.snapshot_every,
         zoom_after_s: a.zoom_after,
@@ -99,6 +101,11 @@ fn engagement(a: &PlotEngagementArgs) -> anyhow::Result<()> {
     if filters.is_none() && sensors.is_some() {
         return Err(bad_flag("--sensor", "needs --filter").into());
     }
+    a.particles.apply(
+        "plot engagement",
+        &mut sc,
+        filters.iter().flatten().map(String::as_str),
+    );
     let mut e = plot::Engagement::from_scenario(&sc, &opts)?;
     if let Some(filters) = filters {
         let sensors = sensors.unwrap_or(vec![SensorModel::Cable]);

@@ -9,7 +9,9 @@ use towed_tma::recorded::{self, PriorPins, RecordedBearings, SensorChoice};
 use towed_tma::scenario::Scenario;
 use towed_tma::sensor::SensorModel;
 
-use super::common::{CsvOutArg, ScenarioArg, SensorArg, positive_f64, tracker_name};
+use towed_tma::tracking::RunStream;
+
+use super::common::{CsvOutArg, ParticlesArg, ScenarioArg, SensorArg, positive_f64, tracker_name};
 
 /// The flags of `track`.
 #[derive(Args, Debug)]
@@ -31,13 +33,24 @@ pub struct TrackArgs {
     /// Prior speed mean, knots (default: the scenario's tracker.prior_speed_kn).
     #[arg(long, value_name = "S", value_parser = positive_f64)]
     prior_speed_kn: Option<f64>,
+    /// Seed of the random stream a tracker that draws random numbers (pf) is given, as in
+    /// `mc --seed` (default 0).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Run index of that stream, as a run of `mc` (default 0): `--seed 1 --run 7` gives pf
+    /// the numbers it draws in run 7 of `mc --seed 1`.
+    #[arg(long)]
+    run: Option<u64>,
+    #[command(flatten)]
+    particles: ParticlesArg,
     #[command(flatten)]
     out: CsvOutArg,
 }
 
 /// Runs `track`: reads --bearings, runs the filter and writes the estimates to --out.
 pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
-    let sc = a.scenario.load()?;
+    let mut sc = a.scenario.load()?;
+    a.particles.apply("track", &mut sc, [a.filter.as_str()]);
     let input = RecordedBearings::from_path(&a.bearings)?;
     let sensor = match a.sensor.map(SensorArg::model) {
         Some(Some(m)) => SensorChoice::Model(m),
@@ -50,9 +63,33 @@ pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
         speed_kn: a.prior_speed_kn,
     };
     let tracker = registry::builtin_tracker(&a.filter, &sc)?;
-    let t = recorded::track_recorded(&sc, &input, tracker.as_ref(), sensor, pins)?;
+    let stream = RunStream {
+        seed: a.seed.unwrap_or(0),
+        run: a.run.unwrap_or(0),
+    };
+    let random = registry::builtin(&a.filter).is_some_and(|b| b.random);
+    let t =
+        recorded::track_recorded_with_stream(&sc, &input, tracker.as_ref(), sensor, pins, stream)?;
     a.out.write(&recorded::track_csv(&t))?;
     eprintln!("{}", assumptions(&sc, &input, &a.filter, sensor, pins));
+    if random {
+        eprintln!(
+            "track: {} drew its random numbers from the stream of seed {}, run {}{}",
+            a.filter,
+            stream.seed,
+            stream.run,
+            if a.seed.is_none() && a.run.is_none() {
+                " (the default; choose with --seed and --run)"
+            } else {
+                ""
+            }
+        );
+    } else if a.seed.is_some() || a.run.is_some() {
+        eprintln!(
+            "track: --seed and --run have no effect: {} draws no random numbers",
+            a.filter
+        );
+    }
     Ok(())
 }
 

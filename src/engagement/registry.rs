@@ -36,6 +36,10 @@ pub struct Builtin {
     pub about: &'static str,
     /// Builds the tracker with the scenario's settings.
     pub build: fn(&Scenario) -> Result<Box<dyn Tracker>>,
+    /// Whether the tracker draws random numbers (from
+    /// [`TrackContext::rng_for`](crate::tracking::TrackContext::rng_for)), so that its
+    /// results depend on the run's stream.
+    pub random: bool,
 }
 
 /// Every built-in tracker, in the order the command line lists them.
@@ -44,21 +48,25 @@ pub const BUILTINS: &[Builtin] = &[
         name: "ekf",
         about: "Extended Kalman filter",
         build: |_| boxed(GaussianTracker::new("ekf", Ekf::new())),
+        random: false,
     },
     Builtin {
         name: "ukf",
         about: "Unscented Kalman filter",
         build: |sc| boxed(GaussianTracker::new("ukf", Filters::from_scenario(sc)?.ukf)),
+        random: false,
     },
     Builtin {
         name: "ckf",
         about: "Cubature Kalman filter",
         build: |sc| boxed(GaussianTracker::new("ckf", Filters::from_scenario(sc)?.ckf)),
+        random: false,
     },
     Builtin {
         name: "rpekf",
         about: "Range-parameterised bank of EKFs (Peach 1995; [tracker.bank])",
         build: |sc| boxed(RangeBank::new("rpekf", Ekf::new(), bank_config(sc))?),
+        random: false,
     },
     Builtin {
         name: "rpukf",
@@ -67,26 +75,31 @@ pub const BUILTINS: &[Builtin] = &[
             let ukf = Filters::from_scenario(sc)?.ukf;
             boxed(RangeBank::new("rpukf", ukf, bank_config(sc))?)
         },
+        random: false,
     },
     Builtin {
         name: "gsckf",
         about: "Gaussian-sum cubature filter with splitting (Leong et al. 2014; [tracker.gsckf])",
         build: |sc| boxed(GsCkf::new("gsckf", gsckf_config(sc))?),
+        random: false,
     },
     Builtin {
         name: "mpekf",
         about: "Modified-polar EKF (Aidala & Hammel 1983; [tracker.mpekf])",
         build: |sc| boxed(MpEkf::with_config("mpekf", mpekf_config(sc))?),
+        random: false,
     },
     Builtin {
         name: "pf",
         about: "Regularised particle filter (Ristic et al. 2004, ch. 6; [tracker.pf])",
         build: |sc| boxed(ParticleFilter::new("pf", pf_config(sc))?),
+        random: true,
     },
     Builtin {
         name: "map",
         about: "Batch maximum a posteriori trajectory, Laplace covariance ([tracker.map])",
         build: |sc| boxed(BatchMap::new("map", map_config(sc))?),
+        random: false,
     },
 ];
 
