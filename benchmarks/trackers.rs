@@ -5,11 +5,18 @@
 //! then 29 steps. The bearings are generated once, outside the timed loop; the output
 //! buffer is reused. The target: the banks and the GS-CKF at most 15x the UKF.
 //!
+//! Times are the benchmark thread's CPU time (`benchmarks/common/cpu_time.rs`), not wall
+//! time: the machine is shared, and the load inflates wall time.
+//!
 //! Run with `cargo bench --bench trackers -- --warm-up-time 1 --measurement-time 3`.
 
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+
+#[path = "common/cpu_time.rs"]
+mod cpu_time;
+use cpu_time::ThreadCpuTime;
 use towed_tma::tracking::{
     Ekf, GaussianTracker, GsCkf, GsCkfConfig, NearlyConstantVelocity, RangeBank, RangeSpan,
     RunStream, SigmaPointKf, TrackContext, TrackPoint, Tracker, run_tracker_into,
@@ -19,7 +26,7 @@ use towed_tma::tracking::{
 mod hull_run;
 use hull_run::hull_bearings;
 
-fn trackers(c: &mut Criterion) {
+fn trackers(c: &mut Criterion<ThreadCpuTime>) {
     let (bearings, prior) = hull_bearings();
     let motion = NearlyConstantVelocity::new(9e-6).unwrap();
     let ukf = SigmaPointKf::unscented(1.0, 2.0, -1.0).unwrap();
@@ -57,5 +64,9 @@ fn trackers(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, trackers);
+criterion_group! {
+    name = benches;
+    config = Criterion::default().with_measurement(ThreadCpuTime);
+    targets = trackers
+}
 criterion_main!(benches);
