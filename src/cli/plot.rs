@@ -9,7 +9,9 @@ use towed_tma::report::plot;
 use towed_tma::sensor::{self, SensorModel};
 use towed_tma::tracking::Tracker;
 
-use super::common::{ScenarioArg, nonneg_f64, note_wrote, positive_f64, tracker_list_help};
+use super::common::{
+    ParticlesArg, ScenarioArg, nonneg_f64, note_wrote, positive_f64, tracker_list_help,
+};
 
 /// The pictures `plot` draws.
 #[derive(Subcommand, Debug)]
@@ -53,6 +55,8 @@ pub struct PlotEngagementArgs {
     /// Without --filter: the default filter, gsckf.
     #[arg(long, value_name = "S")]
     sensor: Option<String>,
+    #[command(flatten)]
+    particles: ParticlesArg,
 }
 
 /// The flags of `plot study`.
@@ -79,7 +83,7 @@ pub fn run(c: &PlotCommand) -> anyhow::Result<()> {
 
 /// Draws the engagement, with one run's truth and estimates when --filter is given.
 fn engagement(a: &PlotEngagementArgs) -> anyhow::Result<()> {
-    let sc = a.scenario.load()?;
+    let mut sc = a.scenario.load()?;
     super::common::warn_simulation_track_extension(&sc)?;
     let opts = plot::EngagementOptions {
         snapshot_every_s: a.snapshot_every,
@@ -106,6 +110,11 @@ fn engagement(a: &PlotEngagementArgs) -> anyhow::Result<()> {
         }
         (f, _) => f,
     };
+    a.particles.apply(
+        "plot engagement",
+        &mut sc,
+        filters.iter().flatten().map(String::as_str),
+    );
     let mut e = plot::Engagement::from_scenario(&sc, &opts)?;
     if let Some(filters) = filters {
         let sensors = sensors.unwrap_or(vec![SensorModel::Cable]);
