@@ -173,3 +173,28 @@ fn no_warning_on_the_shipped_scenarios_own_bearings() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
 }
+
+#[test]
+fn the_radians_check_reads_the_values_as_written() {
+    use towed_tma::recorded::RecordedBearings;
+    use towed_tma::recorded::plausibility::{Check, input_checks};
+    use towed_tma::scenario::Scenario;
+    let sc = Scenario::paper();
+    let checks = |rows: &str| {
+        let text = format!("t_s,bearing_deg\n{rows}");
+        let b = RecordedBearings::parse(&text, "b.csv").unwrap();
+        input_checks(&sc, &b)
+            .iter()
+            .map(|f| f.check)
+            .collect::<Vec<_>>()
+    };
+    // Degrees either side of north written in [0, 360) are not radians, although they wrap
+    // to within +/-2 pi.
+    assert_eq!(checks("0,359\n60,0.5\n120,1\n180,358\n"), []);
+    // A sequence that jumps by more than 1 rad between bearings is not a radian track.
+    assert_eq!(checks("0,0.1\n60,3.0\n120,-2.5\n"), []);
+    // Fewer than 3 bearings say nothing.
+    assert_eq!(checks("0,1.2\n60,1.3\n"), []);
+    // The documented false alarm: a target within 6.3 deg of north all the time.
+    assert_eq!(checks("0,1.2\n60,1.3\n120,1.5\n"), [Check::Radians]);
+}
