@@ -52,14 +52,15 @@ fn whole_scenario_with(
     for &(nc, na) in sizes {
         let mut sc = paper(nc, na);
         if let Some(tol) = implicit_tol {
-            sc.integrator.method = towed_tma::scenario::MethodName::Implicit;
-            sc.integrator.rel_tol = tol;
-            sc.integrator.abs_tol = tol;
+            sc.integrator.method = Some(towed_tma::scenario::MethodName::Implicit);
+            sc.integrator.rel_tol = Some(tol);
+            sc.integrator.abs_tol = Some(tol);
         }
         let model = sc.chain_model();
         let ship = sc.trajectory().unwrap();
         let times = sc.output_times();
-        let settings = sc.integrator_settings();
+        // The planar chain's settings (adaptive 1e-6 unless overridden above).
+        let settings = sc.integrator_settings_for(2);
         if nc + na >= 1000 {
             g.measurement_time(Duration::from_secs(1));
         }

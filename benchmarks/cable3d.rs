@@ -30,12 +30,20 @@ fn whole_scenario(c: &mut Criterion) {
     g.sample_size(10);
     let sc = paper(20, 6);
     let planar = sc.chain_model();
-    let m3 = Chain3Model::new(sc.chain_model(), STANDARD_GRAVITY, 5.0).unwrap();
+    let m3 = match sc.cable_model().unwrap() {
+        towed_tma::cable::CableModel::Spatial(m) => m,
+        towed_tma::cable::CableModel::Planar(_) => unreachable!("the paper scenario is 3-D"),
+    };
+    assert_eq!((m3.gravity(), m3.tow_depth()), (STANDARD_GRAVITY, 5.0));
     let ship = sc.trajectory().unwrap();
     let times = sc.output_times();
-    let settings = sc.integrator_settings();
+    // The planar chain's default (adaptive RK4(3), tolerance 1e-6) and the 3-D chain's
+    // (implicit ROS2, tolerance 1e-5: on this chain as close to MoorDyn as the adaptive pair
+    // at 1e-6, see tests/cable3d.rs), both from the scenario's [integrator] table.
+    let planar_settings = sc.integrator_settings_for(2);
+    let settings3 = sc.integrator_settings();
     g.bench_function("planar_20+6", |b| {
-        b.iter(|| simulate(&planar, ship.as_ref(), black_box(&times), &settings).unwrap())
+        b.iter(|| simulate(&planar, ship.as_ref(), black_box(&times), &planar_settings).unwrap())
     });
     g.bench_function("3d_20+6_settled", |b| {
         b.iter(|| {
@@ -43,27 +51,21 @@ fn whole_scenario(c: &mut Criterion) {
                 &m3,
                 ship.as_ref(),
                 black_box(&times),
-                &settings,
+                &settings3,
                 Start3::Settled,
             )
             .unwrap()
         })
     });
-    // The linearly implicit ROS2 at tolerance 1e-5 (within 1.5 cm of fine RK4 on this chain,
-    // see tests/cable3d.rs): its steps are not capped by the inclined chain's drag damping.
-    let mut implicit = settings;
-    implicit.method = towed_tma::cable::Method::Implicit {
-        rel_tol: 1e-5,
-        abs_tol: 1e-5,
-        max_step: 10.0,
-    };
-    g.bench_function("3d_20+6_settled_implicit_tol1e-5", |b| {
+    // The adaptive pair at the planar default's tolerance: its steps are capped by the
+    // inclined chain's drag damping.
+    g.bench_function("3d_20+6_settled_adaptive_tol1e-6", |b| {
         b.iter(|| {
             simulate3(
                 &m3,
                 ship.as_ref(),
                 black_box(&times),
-                &implicit,
+                &planar_settings,
                 Start3::Settled,
             )
             .unwrap()

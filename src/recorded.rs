@@ -157,10 +157,10 @@ pub fn track_recorded(
             model_poses(
                 model,
                 mount,
-                &sc.tracker_chain_model(),
+                &sc.tracker_cable_model()?,
                 ship.as_ref(),
                 &input.t,
-                &sc.integrator_settings(),
+                &sc.tracker_integrator_settings(),
             )?
             .iter()
             .map(|p| p.position)

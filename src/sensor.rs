@@ -18,21 +18,42 @@
 
 use nalgebra::Vector2;
 
-use crate::cable::{self, ChainModel, IntegratorSettings, TowModel};
+use crate::cable::{self, CableModel, ChainModel, IntegratorSettings, TowModel};
 use crate::error::{Error, Result};
 use crate::scenario::{Scenario, SensorMount};
 use crate::ship::Trajectory;
 
-/// Where a measurement was taken from: position (m) and, for a line array, the axis heading
-/// (mathematical radians, from tail to head; the ship's course for a hull sensor).
+/// Where a measurement was taken from: horizontal position (m), and, for a line array, the
+/// axis heading (mathematical radians, from tail to head; the ship's course for a hull
+/// sensor), depth and pitch.
+///
+/// The array's 3-D axis (unit vector from tail to head; x east, y north, z down) is
+/// `(cos pitch cos heading, cos pitch sin heading, -sin pitch)`: [`SensorPose::axis`]. For
+/// the ship, a hull sensor, the wake model and the planar chain, depth and pitch are 0 (the
+/// planar model has no vertical); for the 3-D chain they are those of the array CG and the
+/// array chord ([`crate::cable::ArrayPose3`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SensorPose {
     /// Time, s.
     pub t: f64,
-    /// Position, m.
+    /// Horizontal position, m (for a towed array the horizontal projection of the CG).
     pub position: Vector2<f64>,
-    /// Axis heading, radians (mathematical).
+    /// Axis heading, radians (mathematical; the horizontal heading of the array chord).
     pub heading: f64,
+    /// Depth below the surface, m (z positive down; 0 for ship, hull, wake and planar).
+    pub depth: f64,
+    /// Pitch of the array chord from the horizontal, radians, positive head up (0 for ship,
+    /// hull, wake and planar).
+    pub pitch: f64,
+}
+
+impl SensorPose {
+    /// The array's axis in 3-D, unit, from tail to head (x east, y north, z down).
+    pub fn axis(&self) -> nalgebra::Vector3<f64> {
+        let (sp, cp) = self.pitch.sin_cos();
+        let (sh, ch) = self.heading.sin_cos();
+        nalgebra::Vector3::new(cp * ch, cp * sh, -sp)
+    }
 }
 
 /// A sensor-position model a tracker can be told to use.
@@ -77,28 +98,64 @@ fn ship_poses(ship: &dyn Trajectory, times: &[f64]) -> Vec<SensorPose> {
                 t,
                 position: s.pos,
                 heading: s.course_math(),
+                depth: 0.0,
+                pitch: 0.0,
             }
         })
         .collect()
 }
 
-fn towed_poses(
-    model: &ChainModel,
-    ship: &dyn Trajectory,
-    times: &[f64],
-    kind: TowModel,
-    settings: &IntegratorSettings,
-) -> Result<Vec<SensorPose>> {
-    // The cable model starts straight-trailing at its first time: start it at t = 0 (or
-    // the first sample if earlier) so that the sample times see a settled chain.
+/// Sample times with `t = min(0, times[0])` put in front when earlier than the first time:
+/// a cable model starts (settled or straight) at its first time, so the sample times see a
+/// chain that has run since t = 0. Returns the times and how many were put in front.
+fn with_start(times: &[f64]) -> (Vec<f64>, usize) {
     let t0 = times.first().copied().unwrap_or(0.0).min(0.0);
     let mut all: Vec<f64> = Vec::with_capacity(times.len() + 1);
     if times.first().is_some_and(|&t| t > t0) {
         all.push(t0);
     }
     all.extend_from_slice(times);
-    let track = cable::array_track(model, ship, &all, kind, settings)?;
     let skip = all.len() - times.len();
+    (all, skip)
+}
+
+fn wake_poses(
+    model: &ChainModel,
+    ship: &dyn Trajectory,
+    times: &[f64],
+    settings: &IntegratorSettings,
+) -> Result<Vec<SensorPose>> {
+    let track = cable::array_track(model, ship, times, TowModel::Wake, settings)?;
+    Ok(track
+        .poses
+        .iter()
+        .zip(times)
+        .map(|(p, &t)| SensorPose {
+            t,
+            position: p.cg,
+            heading: p.heading,
+            depth: 0.0,
+            pitch: 0.0,
+        })
+        .collect())
+}
+
+/// The poses of a towed array on the cable `model` (planar or 3-D) behind `ship` at `times`
+/// (strictly increasing): horizontal position the horizontal projection of the array CG,
+/// heading the horizontal heading of the array chord, depth the CG's, pitch the chord's.
+/// The chain starts at `min(0, times[0])` (the 3-D chain settled, the planar one straight).
+///
+/// This is the one function that computes the truth poses of a scenario's chain: a study
+/// that draws its own truth per run builds the run's model with
+/// [`Scenario::cable_model_with`] (its current, its drag coefficients) and calls this.
+pub fn cable_poses(
+    model: &CableModel,
+    ship: &dyn Trajectory,
+    times: &[f64],
+    settings: &IntegratorSettings,
+) -> Result<Vec<SensorPose>> {
+    let (all, skip) = with_start(times);
+    let track = model.track(ship, &all, settings)?;
     Ok(track
         .poses
         .iter()
@@ -106,18 +163,21 @@ fn towed_poses(
         .zip(times)
         .map(|(p, &t)| SensorPose {
             t,
-            position: p.cg,
+            position: Vector2::new(p.cg.x, p.cg.y),
             heading: p.heading,
+            depth: p.cg.z,
+            pitch: p.pitch,
         })
         .collect())
 }
 
 /// Poses of the sensor under a model, at `times` (strictly increasing), for a sensor of the
-/// given mount towed by `chain` behind `ship`.
+/// given mount towed by `chain` behind `ship` (the wake model lays `chain`'s planar links on
+/// the ship's past track).
 pub fn model_poses(
     model: SensorModel,
     mount: SensorMount,
-    chain: &ChainModel,
+    chain: &CableModel,
     ship: &dyn Trajectory,
     times: &[f64],
     settings: &IntegratorSettings,
@@ -127,16 +187,15 @@ pub fn model_poses(
             Ok(ship_poses(ship, times))
         }
         (SensorMount::Towed, SensorModel::Wake) => {
-            towed_poses(chain, ship, times, TowModel::Wake, settings)
+            wake_poses(chain.planar(), ship, times, settings)
         }
-        (SensorMount::Towed, SensorModel::Cable) => {
-            towed_poses(chain, ship, times, TowModel::Cable, settings)
-        }
+        (SensorMount::Towed, SensorModel::Cable) => cable_poses(chain, ship, times, settings),
     }
 }
 
-/// The poses of a scenario's sensor: the truth (from the `[cable]` model) and what each
-/// sensor-position model tells the tracker (from `[tracker.cable]`), at the sample times.
+/// The poses of a scenario's sensor: the truth (from the `[cable]` model, planar or 3-D) and
+/// what each sensor-position model tells the tracker (from `[tracker.cable]` in the
+/// tracker's own dimensions), at the sample times.
 #[derive(Debug, Clone)]
 pub struct SensorGeometry {
     /// Sample times, s.
@@ -156,20 +215,22 @@ impl SensorGeometry {
         let times = scenario.sample_times()?;
         let mount = scenario.sensor_spec()?.mount;
         let settings = scenario.integrator_settings();
-        let truth_chain = scenario.chain_model();
-        let tracker_chain = scenario.tracker_chain_model();
+        let tracker_settings = scenario.tracker_integrator_settings();
+        let truth_chain = scenario.cable_model()?;
+        let tracker_chain = scenario.tracker_cable_model()?;
         let truth = match mount {
             SensorMount::Hull => ship_poses(ship, &times),
-            SensorMount::Towed => {
-                towed_poses(&truth_chain, ship, &times, TowModel::Cable, &settings)?
-            }
+            SensorMount::Towed => cable_poses(&truth_chain, ship, &times, &settings)?,
         };
-        let pose = |m| model_poses(m, mount, &tracker_chain, ship, &times, &settings);
+        let pose = |m| model_poses(m, mount, &tracker_chain, ship, &times, &tracker_settings);
         let assumed = [
             pose(SensorModel::Ship)?,
             pose(SensorModel::Wake)?,
             // Reuse the truth run when the tracker's cable model is the truth's.
-            if tracker_chain == truth_chain && mount == SensorMount::Towed {
+            if tracker_chain == truth_chain
+                && tracker_settings == settings
+                && mount == SensorMount::Towed
+            {
                 truth.clone()
             } else {
                 pose(SensorModel::Cable)?

@@ -82,7 +82,7 @@ fn gravity_zero_reproduces_the_planar_chain() {
     let times = sc.output_times();
     for (method, bound) in [
         (Method::Rk4 { dt: 0.2 }, 1e-9),
-        (sc.integrator_settings().method, 0.05),
+        (sc.integrator_settings_for(2).method, 0.05),
     ] {
         let settings = IntegratorSettings {
             method,
@@ -120,7 +120,7 @@ fn neutrally_buoyant_chain_stays_in_its_plane() {
     }
     let m3 = model3(&sc, G, 30.0);
     assert!(m3.submerged_weights().iter().all(|w| w.abs() < 1e-15));
-    let settings = sc.integrator_settings();
+    let settings = sc.integrator_settings_for(2);
     let times = sc.output_times();
     let turning = sc.trajectory().unwrap();
     let straight = straight_schedule(140.0, 5.0);
@@ -464,7 +464,7 @@ fn settled_dynamics_equal_the_equilibrium() {
         &m,
         &ship,
         &[0.0, 3600.0],
-        &sc.integrator_settings(),
+        &sc.integrator_settings_for(2),
         Start3::Straight,
     )
     .unwrap();
@@ -546,7 +546,7 @@ fn rotating_about_the_vertical_rotates_the_result() {
     let (ma, sa) = mk(140.0, cur);
     let (mb, sb) = mk(140.0 - angle.to_degrees(), rot2 * cur);
     let times: Vec<f64> = (0..=18).map(|i| f64::from(i) * 100.0).collect();
-    let settings = Scenario::paper().integrator_settings();
+    let settings = Scenario::paper().integrator_settings_for(2);
     let ra = simulate3(&ma, &sa, &times, &settings, Start3::Settled).unwrap();
     let rb = simulate3(&mb, &sb, &times, &settings, Start3::Settled).unwrap();
     let r = Rotation3::from_axis_angle(&Vector3::z_axis(), angle);
@@ -604,7 +604,7 @@ fn every_integrator_runs_the_3d_chain() {
     let times = sc.output_times();
     let fine = cg_path(&m, ship.as_ref(), &times, Method::Rk4 { dt: 0.05 });
     let cases = [
-        (sc.integrator_settings().method, 0.05),
+        (sc.integrator_settings_for(2).method, 0.05),
         (
             Method::Dopri5 {
                 rel_tol: 1e-6,
@@ -755,7 +755,7 @@ fn against_moordyn(nc: usize, na: usize, file: &str) -> (f64, f64, f64) {
     assert_eq!(times.last(), Some(&1800.0));
     let mut sc = paper(nc, na);
     if nc + na > 100 {
-        sc.integrator.method = MethodName::Implicit;
+        sc.integrator.method = Some(MethodName::Implicit);
     }
     let m = model3(&sc, G, 5.0);
     let ship = sc.trajectory().unwrap();
@@ -827,7 +827,7 @@ fn array_track3_projects_onto_the_planar_track() {
         &m,
         ship.as_ref(),
         &times,
-        &sc.integrator_settings(),
+        &sc.integrator_settings_for(2),
         Start3::Settled,
     )
     .unwrap();
@@ -841,5 +841,61 @@ fn array_track3_projects_onto_the_planar_track() {
         // The tow point is at the tow depth; the array at ~147 m (the settled figure).
         assert_eq!(tr.nodes[i][0].z, 5.0);
         assert!(p3.cg.z > 100.0 && tr.tow_tension_n[i] > 1000.0);
+    }
+}
+
+/// The seam of the truth: `sensor::cable_poses` of the scenario's 3-D model is the settled
+/// 3-D chain's horizontal CG projection, chord heading, CG depth and chord pitch, exactly;
+/// the geometry of a towed scenario uses it; a planar scenario's poses are the planar
+/// chain's with depth and pitch 0.
+#[test]
+fn truth_poses_come_from_the_scenario_chain() {
+    use towed_tma::engagement::Engagement;
+    use towed_tma::sensor::cable_poses;
+    let sc = Scenario::paper();
+    let ship = sc.trajectory().unwrap();
+    let times: Vec<f64> = (0..30).map(|i| f64::from(i) * 60.0).collect();
+    let model = sc.cable_model().unwrap();
+    assert_eq!(model.dimensions(), 3);
+    let poses = cable_poses(&model, ship.as_ref(), &times, &sc.integrator_settings()).unwrap();
+    let towed_tma::cable::CableModel::Spatial(m3) = &model else {
+        panic!("3-D")
+    };
+    let tr = towed_tma::cable::array_track3(
+        m3,
+        ship.as_ref(),
+        &times,
+        &sc.integrator_settings(),
+        Start3::Settled,
+    )
+    .unwrap();
+    for (p, q) in poses.iter().zip(&tr.poses) {
+        assert_eq!((p.position.x, p.position.y), (q.cg.x, q.cg.y));
+        assert_eq!((p.heading, p.depth, p.pitch), (q.heading, q.cg.z, q.pitch));
+        // The axis from tail to head: up by the pitch (z down).
+        let a = p.axis();
+        let chord = (q.head - q.tail).normalize();
+        assert!((a - chord).norm() < 1e-12, "{a} vs {chord}");
+    }
+    let e = Engagement::from_scenario(&sc).unwrap();
+    assert_eq!(e.geometry.truth, poses);
+    // Planar: the planar chain, depth and pitch 0.
+    let mut planar = Scenario::paper();
+    planar.cable.dimensions = 2;
+    let m2 = planar.cable_model().unwrap();
+    let p2 = cable_poses(&m2, ship.as_ref(), &times, &planar.integrator_settings()).unwrap();
+    let run = simulate(
+        &planar.chain_model(),
+        ship.as_ref(),
+        &times,
+        &planar.integrator_settings(),
+    )
+    .unwrap();
+    for (i, p) in p2.iter().enumerate() {
+        let q = run.pose(&planar.chain_model(), i);
+        assert_eq!(
+            (p.position, p.heading, p.depth, p.pitch),
+            (q.cg, q.heading, 0.0, 0.0)
+        );
     }
 }

@@ -483,7 +483,7 @@ fn adaptive_agrees_with_fine_rk4() {
     let ship = sc.schedule().unwrap();
     let times = sc.output_times();
     let fine = cg_at(&model, &ship, &times, Method::Rk4 { dt: 0.05 });
-    let adaptive = cg_at(&model, &ship, &times, sc.integrator_settings().method);
+    let adaptive = cg_at(&model, &ship, &times, sc.integrator_settings_for(2).method);
     let d = max_dist(&fine, &adaptive);
     // Tolerance 1e-6 (rad, rad/s) on ~1000 m of chain: ~1 mm per unit of accumulated error;
     // the integration accumulates over ~3500 steps but the chain is strongly damped, so the
@@ -542,7 +542,7 @@ fn implicit_method_takes_large_steps_on_fine_chains() {
     let turn = sc.schedule().unwrap();
     let times: Vec<f64> = (0..=8).map(|i| 700.0 + f64::from(i) * 40.0).collect();
     let coarse = paper_model(100, 30, 1.0, DragLaw::Morison);
-    let a = cg_at(&coarse, &turn, &times, sc.integrator_settings().method);
+    let a = cg_at(&coarse, &turn, &times, sc.integrator_settings_for(2).method);
     let b = cg_at(&coarse, &turn, &times, settings.method);
     // Both integrate the same model to ~1e-6 tolerance: within 1 cm.
     assert!(max_dist(&a, &b) < 0.01, "{}", max_dist(&a, &b));
@@ -555,7 +555,7 @@ fn refining_links_converges_the_array_cg_path() {
     let sc = Scenario::paper();
     let ship = sc.schedule().unwrap();
     let times: Vec<f64> = (0..=60).map(|i| f64::from(i) * 30.0).collect();
-    let method = sc.integrator_settings().method;
+    let method = sc.integrator_settings_for(2).method;
     let reference = cg_at(
         &paper_model(160, 48, 1.0, DragLaw::Morison),
         &ship,
@@ -607,7 +607,7 @@ fn wake_and_cable_models_differ_after_the_turn() {
     let model = sc.chain_model();
     let ship = sc.schedule().unwrap();
     let times = [900.0, 1000.0, 1100.0, 1200.0];
-    let settings = sc.integrator_settings();
+    let settings = sc.integrator_settings_for(2);
     let cab = cable::array_track(&model, &ship, &times, cable::TowModel::Cable, &settings).unwrap();
     let wk = cable::array_track(&model, &ship, &times, cable::TowModel::Wake, &settings).unwrap();
     let worst = cab

@@ -73,9 +73,38 @@ fn sensor_models_coincide_on_the_hull_and_differ_on_the_towed_array() {
     assert!(ship[0] > 5.0, "{}", ship[0]);
     let max_ship = ship.iter().cloned().fold(0.0, f64::max);
     assert!(max_ship > 10.0, "{max_ship}");
-    // The wake model is exact on the first leg and wrong after the turn.
-    assert!(wake[0] < 1e-6);
+    // The wake model lays the along-cable lengths on the ship's track: wrong after the turn,
+    // and on the first leg as far astern of the 3-D truth as the cable's horizontal layback
+    // is shorter than its length (the inclined cable), which the classical cable equations
+    // give independently of the chain: 859.95 m of cable to the array CG, 847.17 m of
+    // layback (tolerance 0.1 m: the discrete chain's CG against the continuous equations',
+    // 0.05 m in depth on `towed-tma steady`).
     assert!(wake.iter().cloned().fold(0.0, f64::max) > 1.5);
+    let sc = Scenario::paper();
+    let m3 = match sc.cable_model().unwrap() {
+        towed_tma::cable::CableModel::Spatial(m) => m,
+        towed_tma::cable::CableModel::Planar(_) => panic!("the paper scenario is 3-D"),
+    };
+    let st = towed_tma::cable::steady3(&m3, units::knots_to_mps(5.0)).unwrap();
+    let deficit = m3.planar().length_to_array_cg() - st.classical.array_layback_m[1];
+    let (w0, t0) = (
+        towed.geometry.poses(SensorModel::Wake)[0].position,
+        towed.geometry.truth[0].position,
+    );
+    assert!(
+        ((w0 - t0).norm() - deficit).abs() < 0.1,
+        "wake {:.3} m from the truth, layback deficit {deficit:.3} m",
+        (w0 - t0).norm()
+    );
+    // With the planar truth the wake model is exact on the first leg.
+    let mut planar = Scenario::paper();
+    planar.cable.dimensions = 2;
+    let p = Engagement::from_scenario(&planar).unwrap();
+    let (w0, t0) = (
+        p.geometry.poses(SensorModel::Wake)[0].position,
+        p.geometry.truth[0].position,
+    );
+    assert!((w0 - t0).norm() < 1e-6, "{}", (w0 - t0).norm());
     // The tracker's cable model is the truth's here.
     assert!(cable.iter().all(|&b| b < 1e-9));
 }

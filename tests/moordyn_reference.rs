@@ -27,7 +27,7 @@ fn ours(cable_links: usize, array_links: usize, times: &[f64]) -> (ChainModel, V
     let mut sc = Scenario::paper();
     if cable_links + array_links > 100 {
         // Fine chains: the linearly implicit method (explicit steps would shrink like 1/N).
-        sc.integrator.method = towed_tma::scenario::MethodName::Implicit;
+        sc.integrator.method = Some(towed_tma::scenario::MethodName::Implicit);
     }
     for s in &mut sc.cable.sections {
         s.ca = 0.0;
@@ -35,7 +35,7 @@ fn ours(cable_links: usize, array_links: usize, times: &[f64]) -> (ChainModel, V
     }
     let model = sc.chain_model();
     let ship = sc.trajectory().unwrap();
-    let run = simulate(&model, ship.as_ref(), times, &sc.integrator_settings()).unwrap();
+    let run = simulate(&model, ship.as_ref(), times, &sc.integrator_settings_for(2)).unwrap();
     let cg = run.poses(&model).iter().map(|p| p.cg).collect();
     (model, cg)
 }

@@ -48,10 +48,10 @@ fn paper_estimate(sc: &Scenario, t_d: f64) -> Estimate {
     let poses = model_poses(
         SensorModel::Cable,
         sc.sensor_spec().unwrap().mount,
-        &sc.tracker_chain_model(),
+        &sc.tracker_cable_model().unwrap(),
         &ship,
         &[0.0, t_d],
-        &sc.integrator_settings(),
+        &sc.tracker_integrator_settings(),
     )
     .unwrap();
     let s = poses[1].position;

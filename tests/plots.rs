@@ -136,6 +136,42 @@ fn pixels_per_unit(els: &[El], panel: &str) -> (f64, f64) {
     (x, y)
 }
 
+/// A 3-D cable gets the side view (depth against along-track distance) below the panels:
+/// every snapshot's cable and array, the tow point at the ship's distance run and the tow
+/// depth, the array at the settled depth before the turn; a planar cable has none.
+#[test]
+fn engagement_side_view_of_the_3d_cable() {
+    let e = paper_engagement();
+    let els = parse(&e.to_svg().unwrap());
+    assert_eq!(series(&els, &["snapshot-cable", "side"]).len(), 16);
+    assert_eq!(series(&els, &["snapshot-array", "side"]).len(), 16);
+    let speed = towed_tma::units::knots_to_mps(5.0);
+    for s in e.snapshots.iter().filter(|s| s.t_s < 720.0) {
+        assert_eq!(s.side.len(), s.nodes.len());
+        // Straight leg: the tow point at the distance run, 5 m deep; the array CG ~147 m
+        // (the settled depth of `towed-tma steady`, 146.62 m; the CG is near node 23).
+        assert!(
+            (s.side[0].x - speed * s.t_s).abs() < 1e-6,
+            "{:?}",
+            s.side[0]
+        );
+        assert_eq!(s.side[0].y, 5.0);
+        let tail = s.side.last().unwrap();
+        assert!((tail.y - 154.73).abs() < 0.01, "tail depth {}", tail.y);
+        assert!(
+            (s.side[0].x - tail.x - 983.88).abs() < 0.01,
+            "layback {}",
+            s.side[0].x - tail.x
+        );
+    }
+    let mut planar = Scenario::paper();
+    planar.cable.dimensions = 2;
+    let p = Engagement::from_scenario(&planar, &EngagementOptions::default()).unwrap();
+    assert!(p.snapshots.iter().all(|s| s.side.is_empty()));
+    let els = parse(&p.to_svg().unwrap());
+    assert!(series(&els, &["side"]).is_empty());
+}
+
 #[test]
 fn engagement_of_the_default_scenario_has_every_series() {
     let e = paper_engagement();

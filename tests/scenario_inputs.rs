@@ -215,14 +215,14 @@ fn bad_other_values_name_the_field() {
             ">= 0",
         ),
         (
-            "rel_tol = 1e-6",
-            "rel_tol = 0.0",
+            "max_step_s = 10.0",
+            "max_step_s = 10.0\nrel_tol = 0.0",
             "integrator.rel_tol",
             "> 0",
         ),
         (
-            "abs_tol = 1e-6",
-            "abs_tol = -1e-6",
+            "max_step_s = 10.0",
+            "max_step_s = 10.0\nabs_tol = -1e-6",
             "integrator.abs_tol",
             "> 0",
         ),
@@ -233,14 +233,14 @@ fn bad_other_values_name_the_field() {
             "> 0",
         ),
         (
-            "method = \"adaptive\"",
-            "method = \"euler\"",
+            "max_step_s = 10.0",
+            "max_step_s = 10.0\nmethod = \"euler\"",
             "integrator.method",
             "adaptive",
         ),
         (
-            "method = \"adaptive\"",
-            "method = \"rk4\"\ndt_s = 0.0",
+            "max_step_s = 10.0",
+            "max_step_s = 10.0\nmethod = \"rk4\"\ndt_s = 0.0",
             "integrator.dt_s",
             "> 0",
         ),
@@ -260,6 +260,137 @@ fn bad_other_values_name_the_field() {
     for (from, to, field, needle) in cases {
         assert_field_error(&paper_with(from, to), field, needle);
     }
+}
+
+/// The 3-D keys (issue 13): tow depth, gravity, dimensions, and densities that make no sense.
+#[test]
+fn bad_three_dimensional_values_name_the_field() {
+    let cases = [
+        (
+            "course_deg = 140.0",
+            "course_deg = 140.0\ntow_depth_m = -5.0",
+            "ship.tow_depth_m",
+            ">= 0",
+        ),
+        (
+            "course_deg = 140.0",
+            "course_deg = 140.0\ntow_depth_m = nan",
+            "ship.tow_depth_m",
+            ">= 0",
+        ),
+        (
+            "density_kg_m3 = 1000.0",
+            "density_kg_m3 = 1000.0\ngravity_m_s2 = -9.8",
+            "water.gravity_m_s2",
+            ">= 0",
+        ),
+        (
+            "density_kg_m3 = 1000.0",
+            "density_kg_m3 = 1000.0\ngravity_m_s2 = nan",
+            "water.gravity_m_s2",
+            ">= 0",
+        ),
+        (
+            "density_kg_m3 = 1000.0",
+            "density_kg_m3 = -1000.0",
+            "water.density_kg_m3",
+            "> 0",
+        ),
+        (
+            "density_kg_m3 = 1000.0",
+            "density_kg_m3 = 1.0e6",
+            "water.density_kg_m3",
+            "(0, 2000]",
+        ),
+        // 2.33 kg/m on a 0.041 mm diameter: 1.8e9 kg/m^3.
+        (
+            "diameter_m = 0.041",
+            "diameter_m = 0.000041",
+            "cable.sections[0].mass_per_length_kg_m",
+            "denser than any solid",
+        ),
+        (
+            "dimensions = 3",
+            "dimensions = 4",
+            "cable.dimensions",
+            "3 (the chain in three dimensions) or 2",
+        ),
+        (
+            "[tracker.ukf]",
+            "[tracker.cable]\ndimensions = 1\n\n[tracker.ukf]",
+            "tracker.cable.dimensions",
+            "or 2",
+        ),
+    ];
+    for (from, to, field, needle) in cases {
+        assert_field_error(&paper_with(from, to), field, needle);
+    }
+    let planar = paper_with("dimensions = 3", "dimensions = 2");
+    load(&planar).unwrap();
+    let with_depth = planar.replacen(
+        "course_deg = 140.0",
+        "course_deg = 140.0\ntow_depth_m = 5.0",
+        1,
+    );
+    assert_field_error(&with_depth, "ship.tow_depth_m", "3-D cable model");
+    let with_g = planar.replacen(
+        "density_kg_m3 = 1000.0",
+        "density_kg_m3 = 1000.0\ngravity_m_s2 = 9.8",
+        1,
+    );
+    assert_field_error(&with_g, "water.gravity_m_s2", "3-D cable model");
+    // ... unless the tracker's own model is 3-D, which uses them.
+    let tracker3 = with_depth.replacen(
+        "[tracker.ukf]",
+        "[tracker.cable]\ndimensions = 3\n\n[tracker.ukf]",
+        1,
+    );
+    let sc = load(&tracker3).unwrap();
+    assert_eq!(
+        (sc.cable.dimensions, sc.tracker_dimensions(), sc.tow_depth()),
+        (2, 3, 5.0)
+    );
+    // A target depth below the surface.
+    assert_field_error(
+        &paper_with("course_deg = 220.0", "course_deg = 220.0\ndepth_m = -1.0"),
+        "target.depth_m",
+        ">= 0",
+    );
+}
+
+/// The defaults of the 3-D keys, and the resolved file keeps them unwritten (so that a
+/// resolved 3-D scenario turned planar stays valid).
+#[test]
+fn three_dimensional_defaults() {
+    let sc = Scenario::paper();
+    assert_eq!(sc.cable.dimensions, 3);
+    assert_eq!(sc.tracker_dimensions(), 3);
+    assert_eq!(sc.gravity(), 9.80665);
+    assert_eq!(sc.tow_depth(), 5.0);
+    assert_eq!(sc.target.as_ref().unwrap().depth_m, 0.0);
+    let text = sc.to_toml();
+    assert!(
+        !text.contains("tow_depth_m") && !text.contains("gravity_m_s2"),
+        "{text}"
+    );
+    assert!(!text.contains("rel_tol"), "{text}");
+    use towed_tma::cable::Method;
+    assert!(matches!(
+        sc.integrator_settings().method,
+        Method::Implicit {
+            rel_tol: 1e-5,
+            abs_tol: 1e-5,
+            ..
+        }
+    ));
+    assert!(matches!(
+        sc.integrator_settings_for(2).method,
+        Method::Adaptive {
+            rel_tol: 1e-6,
+            abs_tol: 1e-6,
+            ..
+        }
+    ));
 }
 
 #[test]
@@ -433,6 +564,10 @@ fn cli_bad_input_exits_2_with_a_message() {
         ),
         (vec!["simulate".into(), "--bogus".into()], "--bogus"),
         (
+            vec!["simulate".into(), "--dimensions".into(), "4".into()],
+            "--dimensions",
+        ),
+        (
             vec![
                 "simulate".into(),
                 "--out".into(),
@@ -465,15 +600,40 @@ fn cli_simulate_writes_the_contract_columns() {
     let header = lines.next().unwrap();
     assert!(header.starts_with(
         "t_s,ship_x_m,ship_y_m,ship_course_deg,array_cg_x_m,array_cg_y_m,array_heading_deg,\
-         array_head_x_m,array_head_y_m,array_tail_x_m,array_tail_y_m,node_0_x_m,node_0_y_m"
+         array_head_x_m,array_head_y_m,array_tail_x_m,array_tail_y_m,array_cg_z_m,\
+         array_head_z_m,array_tail_z_m,tow_tension_n,array_pitch_deg,node_0_x_m,node_0_y_m,\
+         node_0_z_m"
     ));
-    assert!(header.ends_with("node_26_x_m,node_26_y_m"));
+    assert!(header.ends_with("node_26_x_m,node_26_y_m,node_26_z_m"));
     let rows: Vec<&str> = lines.collect();
     assert_eq!(rows.len(), 7); // 0, 300, ..., 1800
     for r in &rows {
         let v: Vec<f64> = r.split(',').map(|x| x.parse().unwrap()).collect();
-        assert_eq!(v.len(), 11 + 2 * 27);
+        assert_eq!(v.len(), 16 + 3 * 27);
         assert!((0.0..360.0).contains(&v[3]) && (0.0..360.0).contains(&v[6]));
+        // The 3-D truth: the tow point (node 0) at the default 5 m, the array CG deeper than
+        // its head and shallower than its tail, the chord head up, a taut tow line.
+        assert_eq!(v[16 + 2], 5.0);
+        assert!(
+            v[12] < v[11] && v[11] < v[13],
+            "head {} cg {} tail {}",
+            v[12],
+            v[11],
+            v[13]
+        );
+        assert!(v[15] > 0.0 && v[14] > 1000.0);
+    }
+    // The planar chain: every z and pitch 0.
+    let o = bin()
+        .args(["simulate", "--dimensions", "2", "--every", "600", "--nodes"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for r in String::from_utf8_lossy(&o.stdout).lines().skip(1) {
+        let v: Vec<f64> = r.split(',').map(|x| x.parse().unwrap()).collect();
+        assert!(v[11..14].iter().all(|&z| z == 0.0) && v[15] == 0.0, "{r}");
+        assert!(v[14] > 0.0);
+        assert!((0..27).all(|k| v[16 + 3 * k + 2] == 0.0), "{r}");
     }
     // The wake model on the same schedule, to stdout.
     let o = bin()

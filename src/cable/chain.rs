@@ -118,6 +118,8 @@ pub struct Workspace {
     b_down: Vec<Vector2<f64>>,
     /// Tension carried by the hinge at the distal end of each link, `-e_k . R_{k+1}` (N).
     pub(crate) tension: Vec<f64>,
+    /// Force the chain exerts on the tow point, `-R_1 = -(A_1 a_0 + b_1)` (N).
+    pub(crate) tow_force: Vector2<f64>,
 }
 
 impl Workspace {
@@ -416,6 +418,7 @@ impl ChainModel {
             a_down: ws_ad,
             b_down: ws_bd,
             tension: ws_t,
+            tow_force: ws_tow,
         } = ws;
         let (ws_e, ws_n, ws_vb) = (&mut ws_e[..nl], &mut ws_n[..nl], &mut ws_vb[..nl]);
         let (ws_u, ws_c, ws_dinv) = (&mut ws_u[..nl], &mut ws_c[..nl], &mut ws_dinv[..nl]);
@@ -463,6 +466,7 @@ impl ChainModel {
             ws_c[k] = c;
             ws_dinv[k] = dinv;
         }
+        *ws_tow = -(a_next * tow_acc + b_next);
         // Forward sweep: accelerations.
         let mut a = tow_acc;
         for k in 0..nl {
@@ -480,6 +484,12 @@ impl ChainModel {
     /// [`ChainModel::accelerations`] call with this workspace (0 at the free tail).
     pub fn tensions<'w>(&self, ws: &'w Workspace) -> &'w [f64] {
         &ws.tension
+    }
+
+    /// Force (N) the chain exerts on the tow point at the last [`ChainModel::accelerations`]
+    /// call with this workspace; its norm is the tow tension.
+    pub fn tow_force(&self, ws: &Workspace) -> Vector2<f64> {
+        ws.tow_force
     }
 
     /// Dense joint-space mass matrix `M = sum_k int J_k^T Lambda_k J_k ds` (O(N^2) entries,

@@ -1,7 +1,9 @@
 //! Cable-array dynamics: the chain of rigid links, its integrators, the steady state and the
 //! wake-following baseline.
 //!
-//! The scenario's cable builders ([`crate::scenario::Scenario::chain_model`],
+//! The scenario's cable builders ([`crate::scenario::Scenario::cable_model`] (the truth,
+//! planar or 3-D: [`CableModel`]), [`crate::scenario::Scenario::tracker_cable_model`],
+//! [`crate::scenario::Scenario::chain_model`] (planar),
 //! [`crate::scenario::Scenario::tracker_chain_model`],
 //! [`crate::scenario::Scenario::integrator_settings`], [`chain_model_from`]) are defined here,
 //! with the types they build.
@@ -12,6 +14,7 @@ mod from_scenario;
 mod implicit;
 mod implicit3d;
 pub mod integrate;
+mod model;
 mod sim;
 pub mod sim3d;
 pub mod steady;
@@ -22,6 +25,7 @@ pub use chain::{ArrayPose, ChainModel, DragLaw, Link, SectionProps, Workspace};
 pub use chain3d::{ArrayPose3, Chain3Model, Chart, Workspace3};
 pub use from_scenario::chain_model_from;
 pub use integrate::{Method, OdeSystem, Stats};
+pub use model::CableModel;
 pub use sim::{
     CableRun, ChainSystem, IntegratorSettings, Sample, simulate, straight_initial_state,
 };

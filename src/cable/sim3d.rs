@@ -304,6 +304,36 @@ impl ArrayTrack3 {
     }
 }
 
+impl ArrayTrack3 {
+    /// A planar track lifted to 3-D: every z 0, every pitch 0, the given tow tensions (N),
+    /// and the planar track's integrator counters (zero when it has none).
+    pub fn from_planar(track: &super::ArrayTrack, tow_tension_n: &[f64]) -> ArrayTrack3 {
+        let lift = |p: &nalgebra::Vector2<f64>| Vector3::new(p.x, p.y, 0.0);
+        ArrayTrack3 {
+            times: track.times.clone(),
+            ship: track.ship.clone(),
+            nodes: track
+                .nodes
+                .iter()
+                .map(|n| n.iter().map(lift).collect())
+                .collect(),
+            poses: track
+                .poses
+                .iter()
+                .map(|p| ArrayPose3 {
+                    cg: lift(&p.cg),
+                    head: lift(&p.head),
+                    tail: lift(&p.tail),
+                    heading: p.heading,
+                    pitch: 0.0,
+                })
+                .collect(),
+            tow_tension_n: tow_tension_n.to_vec(),
+            stats: track.stats.unwrap_or_default(),
+        }
+    }
+}
+
 /// Simulates the 3-D chain behind `ship` from `start` and collects [`ArrayTrack3`] at
 /// `times` (strictly increasing).
 pub fn array_track3(

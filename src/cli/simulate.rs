@@ -46,9 +46,14 @@ pub struct SimulateArgs {
     /// Fixed RK4 step, seconds (with --method rk4).
     #[arg(long, value_name = "SECONDS", value_parser = positive_f64)]
     dt: Option<f64>,
-    /// Add every node's position (node_K_x_m, node_K_y_m).
+    /// Add every node's position (node_K_x_m, node_K_y_m, node_K_z_m; z depth, positive
+    /// down).
     #[arg(long)]
     nodes: bool,
+    /// The cable model's dimensions, replacing the scenario's `[cable] dimensions`: 3 (with
+    /// weight, buoyancy and depth) or 2 (planar: every z and pitch is 0).
+    #[arg(long, value_name = "D", value_parser = clap::value_parser!(u8).range(2..=3))]
+    dimensions: Option<u8>,
 }
 
 /// `--drag`.
@@ -104,19 +109,22 @@ impl SimulateArgs {
             };
         }
         if let Some(m) = self.method {
-            sc.integrator.method = match m {
+            sc.integrator.method = Some(match m {
                 MethodArg::Adaptive => MethodName::Adaptive,
                 MethodArg::Dopri5 => MethodName::Dopri5,
                 MethodArg::Implicit => MethodName::Implicit,
                 MethodArg::Rk4 => MethodName::Rk4,
-            };
+            });
+        }
+        if let Some(d) = self.dimensions {
+            sc.cable.dimensions = d;
         }
         if let Some(dt) = self.dt {
             sc.integrator.dt_s = dt;
         }
         if let Some(tol) = self.tol {
-            sc.integrator.rel_tol = tol;
-            sc.integrator.abs_tol = tol;
+            sc.integrator.rel_tol = Some(tol);
+            sc.integrator.abs_tol = Some(tol);
         }
         if let Some(e) = self.every {
             sc.simulation.every_s = e;
@@ -133,20 +141,22 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<()> {
     let mut sc = a.scenario.load()?;
     a.apply(&mut sc);
     sc.validate()?;
-    let model = sc.chain_model();
+    let cable_model = sc.cable_model()?;
+    let model = cable_model.planar();
     let ship = sc.trajectory()?;
     let times = sc.output_times();
     let kind = match a.model {
         ModelArg::Cable => TowModel::Cable,
         ModelArg::Wake => TowModel::Wake,
     };
-    let track = cable::array_track(
-        &model,
-        ship.as_ref(),
-        &times,
-        kind,
-        &sc.integrator_settings(),
-    )?;
+    let settings = sc.integrator_settings();
+    let track = match kind {
+        TowModel::Cable => cable_model.track(ship.as_ref(), &times, &settings)?,
+        TowModel::Wake => {
+            let w = cable::array_track(model, ship.as_ref(), &times, kind, &settings)?;
+            cable::ArrayTrack3::from_planar(&w, &vec![0.0; times.len()])
+        }
+    };
     let csv = report::simulate_csv(&track, a.nodes);
     a.out.write(&csv)?;
     let links: Vec<String> = model
@@ -154,8 +164,19 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<()> {
         .iter()
         .map(|s| s.links.to_string())
         .collect();
+    let dims = match kind {
+        TowModel::Cable if cable_model.dimensions() == 3 => format!(
+            "3-D (gravity {} m/s^2, tow point {} m deep)",
+            sc.gravity(),
+            sc.tow_depth()
+        ),
+        TowModel::Cable => "planar (every z and pitch 0)".to_string(),
+        TowModel::Wake => {
+            "planar (z, pitch and tow tension not modelled: written as 0)".to_string()
+        }
+    };
     let mut note = format!(
-        "simulate: {} model, {} links, {} drag, Ca {}, {} quadrature points",
+        "simulate: {} model {dims}, {} links, {} drag, Ca {}, {} quadrature points",
         kind.name(),
         links.join(" + "),
         model.drag_law().name(),
@@ -167,10 +188,11 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<()> {
             .join("/"),
         model.quadrature_points(),
     );
-    if let Some(st) = track.stats {
+    if kind == TowModel::Cable {
+        let st = track.stats;
         note.push_str(&format!(
             ", {} integrator: {} steps ({} rejected), {} evaluations",
-            sc.integrator.method.name(),
+            sc.integrator.method_for(cable_model.dimensions()).name(),
             st.steps,
             st.rejected,
             st.rhs_evals

@@ -2,16 +2,19 @@
 //! the numbers come from the library's modules.
 
 pub mod plot;
+mod steady3;
+
+pub use steady3::steady3_table;
 
 use std::fmt::Write as _;
 
 use crate::cable::steady::SteadyState;
-use crate::cable::{ArrayTrack, ChainModel};
+use crate::cable::{ArrayTrack3, ChainModel};
 use crate::csvio::fmt_f64;
 use crate::units;
 
 /// The contract columns of `simulate`'s CSV, in order.
-pub const SIMULATE_COLUMNS: [&str; 11] = [
+pub const SIMULATE_COLUMNS: [&str; 16] = [
     "t_s",
     "ship_x_m",
     "ship_y_m",
@@ -23,19 +26,27 @@ pub const SIMULATE_COLUMNS: [&str; 11] = [
     "array_head_y_m",
     "array_tail_x_m",
     "array_tail_y_m",
+    "array_cg_z_m",
+    "array_head_z_m",
+    "array_tail_z_m",
+    "tow_tension_n",
+    "array_pitch_deg",
 ];
 
-/// Renders an [`ArrayTrack`] as `simulate`'s CSV: the contract columns (x east, y north,
-/// metres; course and heading nautical degrees in [0, 360), the array heading from tail to
-/// head), then with `nodes` every node's position `node_K_x_m,node_K_y_m` (K = 0 is the tow
-/// point).
-pub fn simulate_csv(track: &ArrayTrack, nodes: bool) -> String {
+/// Renders an [`ArrayTrack3`] as `simulate`'s CSV: the contract columns (x east, y north,
+/// metres, the horizontal projection; course and heading nautical degrees in [0, 360), the
+/// array heading that of the horizontal projection of the chord from tail to head; z depth
+/// below the surface, positive down, m; tow tension, N; pitch of the array chord from the
+/// horizontal, degrees, positive head up), then with `nodes` every node's position
+/// `node_K_x_m,node_K_y_m,node_K_z_m` (K = 0 is the tow point). A planar track has z = 0
+/// and pitch 0.
+pub fn simulate_csv(track: &ArrayTrack3, nodes: bool) -> String {
     let mut out = String::new();
     out.push_str(&SIMULATE_COLUMNS.join(","));
     let nn = track.nodes.first().map_or(0, Vec::len);
     if nodes {
         for k in 0..nn {
-            let _ = write!(out, ",node_{k}_x_m,node_{k}_y_m");
+            let _ = write!(out, ",node_{k}_x_m,node_{k}_y_m,node_{k}_z_m");
         }
     }
     out.push('\n');
@@ -54,6 +65,11 @@ pub fn simulate_csv(track: &ArrayTrack, nodes: bool) -> String {
             p.head.y,
             p.tail.x,
             p.tail.y,
+            p.cg.z,
+            p.head.z,
+            p.tail.z,
+            track.tow_tension_n[i],
+            p.pitch.to_degrees(),
         ];
         let row: Vec<String> = vals.iter().map(|v| fmt_f64(round_mm(*v))).collect();
         out.push_str(&row.join(","));
@@ -61,9 +77,10 @@ pub fn simulate_csv(track: &ArrayTrack, nodes: bool) -> String {
             for n in &track.nodes[i] {
                 let _ = write!(
                     out,
-                    ",{},{}",
+                    ",{},{},{}",
                     fmt_f64(round_mm(n.x)),
-                    fmt_f64(round_mm(n.y))
+                    fmt_f64(round_mm(n.y)),
+                    fmt_f64(round_mm(n.z))
                 );
             }
         }

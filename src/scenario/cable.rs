@@ -77,6 +77,30 @@ pub struct CableSpec {
     pub quadrature_points: usize,
     /// Sections from the tow point aft.
     pub sections: Vec<SectionSpec>,
+    /// The truth model's dimensions: 3 (default: the chain of `cable::chain3d` with weight,
+    /// buoyancy and depth) or 2 (the planar chain of `cable::ChainModel`, no weight).
+    #[serde(default = "default_dimensions")]
+    pub dimensions: u8,
+}
+
+/// Densest solid there is (osmium, 22 590 kg/m^3): a section's bulk density
+/// `mu / (pi D^2 / 4)` above it is a typing error (a diameter in mm, a mass per km).
+pub const MAX_BULK_DENSITY_KG_M3: f64 = 22_600.0;
+
+fn default_dimensions() -> u8 {
+    3
+}
+
+/// Checks a `dimensions` value (2 or 3).
+pub(super) fn check_dimensions(t: &Table, field: &str, d: u8) -> Result<()> {
+    if d == 2 || d == 3 {
+        Ok(())
+    } else {
+        Err(t.err(
+            field,
+            format!("must be 3 (the chain in three dimensions) or 2 (planar) (got {d})"),
+        ))
+    }
 }
 
 fn default_drag() -> DragLaw {
@@ -107,6 +131,19 @@ impl CableSpec {
             t.positive(&f("length_m"), sec.length_m, "m")?;
             t.positive(&f("diameter_m"), sec.diameter_m, "m")?;
             t.positive(&f("mass_per_length_kg_m"), sec.mass_per_length_kg_m, "kg/m")?;
+            let bulk =
+                sec.mass_per_length_kg_m / (std::f64::consts::PI / 4.0 * sec.diameter_m.powi(2));
+            if bulk > MAX_BULK_DENSITY_KG_M3 {
+                return Err(t.err(
+                    &f("mass_per_length_kg_m"),
+                    format!(
+                        "gives a bulk density mu / (pi D^2/4) of {bulk:.0} kg/m^3 with \
+                         diameter_m = {}, denser than any solid (at most {MAX_BULK_DENSITY_KG_M3} \
+                         kg/m^3): check the units (kg per metre, diameter in metres)",
+                        sec.diameter_m
+                    ),
+                ));
+            }
             t.finite_nonneg(&f("cdn"), sec.cdn, "(dimensionless)")?;
             t.finite_nonneg(&f("cdt"), sec.cdt, "(dimensionless)")?;
             t.finite_nonneg(&f("ca"), sec.ca, "(dimensionless)")?;
@@ -117,6 +154,7 @@ impl CableSpec {
                 ));
             }
         }
+        check_dimensions(t, "dimensions", self.dimensions)?;
         let arrays = self.sections.iter().filter(|s| s.array).count();
         if arrays != 1 {
             return Err(t.err(

@@ -31,16 +31,20 @@ impl MethodName {
     }
 }
 
-/// Integrator settings.
+/// Integrator settings. The method and the tolerances default by the chain's dimensions
+/// (see [`IntegratorSpec::method_for`]); the resolved file writes only those given.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct IntegratorSpec {
-    /// Method (default adaptive).
-    pub method: MethodName,
-    /// Relative tolerance (adaptive; default 1e-6).
-    pub rel_tol: f64,
-    /// Absolute tolerance, rad and rad/s (adaptive; default 1e-6).
-    pub abs_tol: f64,
+    /// Method (default: adaptive for the planar chain, implicit for the 3-D chain).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub method: Option<MethodName>,
+    /// Relative tolerance (error-controlled methods; default 1e-6 planar, 1e-5 3-D).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rel_tol: Option<f64>,
+    /// Absolute tolerance, rad and rad/s (default 1e-6 planar, 1e-5 3-D).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub abs_tol: Option<f64>,
     /// Largest step, s (adaptive; default 10).
     pub max_step_s: f64,
     /// Fixed step, s (rk4; default 0.1).
@@ -52,9 +56,9 @@ pub struct IntegratorSpec {
 impl Default for IntegratorSpec {
     fn default() -> Self {
         IntegratorSpec {
-            method: MethodName::Adaptive,
-            rel_tol: 1e-6,
-            abs_tol: 1e-6,
+            method: None,
+            rel_tol: None,
+            abs_tol: None,
             max_step_s: 10.0,
             dt_s: 0.1,
             max_angular_rate_rad_s: 10.0,
@@ -63,11 +67,31 @@ impl Default for IntegratorSpec {
 }
 
 impl IntegratorSpec {
+    /// The method for a chain of `dimensions` (2 or 3): the one given, else the planar
+    /// chain's adaptive RK4(3) and the 3-D chain's implicit ROS2, which on the paper scenario
+    /// at 20 + 6 links keeps the MoorDyn agreement of the adaptive pair (1.93 m horizontal,
+    /// 0.12 m depth at tolerance 1e-5 against 1.93 m, 0.12 m at 1e-6) in a seventh of its time
+    /// (`cargo bench --bench cable3d`; README, *The cable in three dimensions*).
+    pub fn method_for(&self, dimensions: u8) -> MethodName {
+        self.method.unwrap_or(if dimensions == 3 {
+            MethodName::Implicit
+        } else {
+            MethodName::Adaptive
+        })
+    }
+
+    /// The relative and absolute tolerances for a chain of `dimensions`: the ones given,
+    /// else 1e-6 planar and 1e-5 in 3-D (see [`IntegratorSpec::method_for`]).
+    pub fn tolerances_for(&self, dimensions: u8) -> (f64, f64) {
+        let d = if dimensions == 3 { 1e-5 } else { 1e-6 };
+        (self.rel_tol.unwrap_or(d), self.abs_tol.unwrap_or(d))
+    }
+
     pub(super) fn validate(&self, t: &Table) -> Result<()> {
         // Every key must be positive, in this order.
         [
-            ("rel_tol", self.rel_tol, ""),
-            ("abs_tol", self.abs_tol, ""),
+            ("rel_tol", self.rel_tol.unwrap_or(1.0), ""),
+            ("abs_tol", self.abs_tol.unwrap_or(1.0), ""),
             ("max_step_s", self.max_step_s, "s"),
             ("dt_s", self.dt_s, "s"),
             (

@@ -11,6 +11,7 @@
 //! density_kg_m3 = 1000.0        # default 1025 (sea water)
 //! current_speed_kn = 0.0        # default 0: no current
 //! current_toward_deg = 0.0      # nautical direction the current flows towards; default 0
+//! gravity_m_s2 = 9.80665        # 3-D only; default 9.80665; 0 gives the planar model
 //!
 //! [ship]
 //! x_m = 0.0                     # start position at t = 0; default 0
@@ -19,6 +20,7 @@
 //! course_deg = 140.0            # required unless track_file is given
 //! # track_file = "nav.csv"      # optional recorded track (t_s,x_m,y_m), relative to this file
 //! # track_sigma_m = 0.0         # standard deviation of the recorded fixes; 0 interpolates
+//! tow_depth_m = 5.0             # 3-D only: tow point depth below the surface; default 5
 //! [[ship.legs]]
 //! kind = "hold"                 # hold the course ...
 //! duration_s = 720.0            # ... for this long
@@ -29,6 +31,7 @@
 //! direction = "port"            # "port" | "starboard" | "shortest" (default "shortest")
 //!
 //! [cable]
+//! dimensions = 3                # 3 (default: weight, buoyancy, depth) | 2 (planar)
 //! drag = "morison"              # "morison" (default) | "paper"
 //! quadrature_points = 5         # Gauss-Legendre points per link, 1..=64; default 5
 //! [[cable.sections]]            # from the tow point aft
@@ -43,10 +46,11 @@
 //! array = false                 # exactly one section is the array; default false
 //!
 //! [integrator]
-//! method = "adaptive"           # "adaptive" (RK4 with embedded 3rd-order error control,
-//!                               # default) | "dopri5" (Dormand-Prince 5(4)) | "rk4" (fixed)
-//! rel_tol = 1e-6                # adaptive: relative tolerance; default 1e-6
-//! abs_tol = 1e-6                # adaptive: absolute tolerance, rad and rad/s; default 1e-6
+//! method = "implicit"           # "adaptive" (RK4 with embedded 3rd-order error control,
+//!                               # the planar default) | "implicit" (Rosenbrock-W ROS2, the
+//!                               # 3-D default) | "dopri5" (Dormand-Prince 5(4)) | "rk4"
+//! rel_tol = 1e-5                # relative tolerance; default 1e-6 planar, 1e-5 3-D
+//! abs_tol = 1e-5                # absolute tolerance, rad and rad/s; same defaults
 //! max_step_s = 10.0             # adaptive: largest step, s; default 10
 //! dt_s = 0.1                    # rk4: fixed step, s; default 0.1
 //! max_angular_rate_rad_s = 10.0 # a link rate above this is a divergence; default 10
@@ -266,8 +270,30 @@ impl Scenario {
             sensor.validate(&self.table("sensor"))?;
         }
         self.tracker.validate(&self.table("tracker"))?;
+        self.validate_dimensions()?;
         match &self.planner {
             Some(planner) => planner.validate(&self.table("planner")),
+            None => Ok(()),
+        }
+    }
+
+    /// The 3-D-only keys (`[ship] tow_depth_m`, `[water] gravity_m_s2`) are refused when
+    /// neither the truth nor the tracker's cable model is 3-D: they would be silently
+    /// ignored.
+    fn validate_dimensions(&self) -> Result<()> {
+        if self.cable.dimensions == 3 || self.tracker_dimensions() == 3 {
+            return Ok(());
+        }
+        let keys = [
+            ("ship.tow_depth_m", self.ship.tow_depth_m.is_some()),
+            ("water.gravity_m_s2", self.water.gravity_m_s2.is_some()),
+        ];
+        match keys.iter().find(|(_, given)| *given) {
+            Some((field, _)) => Err(self.err(
+                *field,
+                "is a key of the 3-D cable model, but the cable is planar (cable.dimensions = \
+                 2, and so is the tracker's): remove it, or set dimensions = 3",
+            )),
             None => Ok(()),
         }
     }

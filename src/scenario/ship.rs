@@ -108,7 +108,15 @@ pub struct ShipSpec {
     pub track_file: Option<PathBuf>,
     /// Standard deviation of the recorded fixes, m (default 0: interpolate).
     pub track_sigma_m: f64,
+    /// Depth of the tow point below the surface, m (a 3-D key, >= 0; default
+    /// [`DEFAULT_TOW_DEPTH_M`]). Absent from the resolved file when not given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tow_depth_m: Option<f64>,
 }
+
+/// Default tow-point depth of the 3-D chain, m: the MoorDyn reference runs' 5 m (a tow point
+/// at a ship's stern, a few metres below the waterline).
+pub const DEFAULT_TOW_DEPTH_M: f64 = 5.0;
 
 impl ShipSpec {
     /// The inputs of the closed-form schedule: start position (m), speed (m/s; NaN when
@@ -126,6 +134,9 @@ impl ShipSpec {
         t.finite("x_m", self.x_m, "m")?;
         t.finite("y_m", self.y_m, "m")?;
         t.finite_nonneg("track_sigma_m", self.track_sigma_m, "m")?;
+        if let Some(d) = self.tow_depth_m {
+            t.finite_nonneg("tow_depth_m", d, "m below the surface")?;
+        }
         if self.track_file.is_some() {
             if !self.legs.is_empty() {
                 return Err(t.err(

@@ -21,6 +21,11 @@ pub struct TargetSpec {
     /// (default 0: a straight constant-velocity target).
     #[serde(default)]
     pub process_noise_m2_s3: f64,
+    /// Depth below the surface, m (>= 0; default 0, a surface ship). The horizontal bearing
+    /// does not depend on it; the conical angle of a line array does (the angle between the
+    /// array's 3-D axis, `sensor::SensorPose::axis`, and the line of sight).
+    #[serde(default)]
+    pub depth_m: f64,
 }
 
 impl TargetSpec {
@@ -29,7 +34,8 @@ impl TargetSpec {
         t.finite("y_m", self.y_m, "m")?;
         t.finite_nonneg("speed_kn", self.speed_kn, "knots")?;
         t.finite("course_deg", self.course_deg, "degrees")?;
-        t.finite_nonneg("process_noise_m2_s3", self.process_noise_m2_s3, "m^2/s^3")
+        t.finite_nonneg("process_noise_m2_s3", self.process_noise_m2_s3, "m^2/s^3")?;
+        t.finite_nonneg("depth_m", self.depth_m, "m below the surface")
     }
 }
 

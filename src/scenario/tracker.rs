@@ -52,6 +52,9 @@ pub struct TrackerCableSpec {
     pub current_speed_kn: Option<f64>,
     /// Direction of that current, nautical degrees towards (default: the truth's).
     pub current_toward_deg: Option<f64>,
+    /// The tracker's cable model dimensions, 3 or 2 (default: the truth's,
+    /// `[cable] dimensions`): a study can say what the planar model costs a tracker.
+    pub dimensions: Option<u8>,
 }
 
 /// UKF parameters (scaled unscented transform, Julier 2002).
@@ -207,6 +210,9 @@ impl TrackerSpec {
         if let Some(v) = c.current_toward_deg {
             t.finite("cable.current_toward_deg", v, "degrees")?;
         }
+        if let Some(d) = c.dimensions {
+            super::cable::check_dimensions(t, "cable.dimensions", d)?;
+        }
         k.bank.validate(t)?;
         k.gsckf.validate(t)?;
         k.pf.validate(t)?;
@@ -241,6 +247,15 @@ impl Scenario {
             s.cdt *= o.cdt_scale.unwrap_or(1.0);
         }
         spec
+    }
+
+    /// The tracker's cable model dimensions: `[tracker.cable] dimensions`, default the
+    /// truth's `[cable] dimensions`.
+    pub fn tracker_dimensions(&self) -> u8 {
+        self.tracker
+            .cable
+            .dimensions
+            .unwrap_or(self.cable.dimensions)
     }
 
     /// The current the tracker believes in, as a velocity, m/s: `[tracker.cable]`'s speed

@@ -131,7 +131,9 @@ impl Planner {
             &prefix.iter().map(LegSpec::to_leg).collect::<Vec<_>>(),
         )
         .map_err(|e| Error::invalid(&source, format!("ship.{}", e.field), e.message))?;
-        // The planning cable model: the tracker's, at the planner's discretisation.
+        // The planning cable model: the tracker's, at the planner's discretisation, planar
+        // (the planner's own approximation, whatever the truth's and the tracker's
+        // dimensions), integrated with the planar chain's settings.
         sc.tracker.cable.cable_links = Some(spec.cable_links);
         sc.tracker.cable.array_links = Some(spec.array_links);
         let chain = sc.tracker_chain_model();
@@ -156,7 +158,7 @@ impl Planner {
             scenario_legs: sc.ship.legs.clone(),
             prefix,
             prefix_schedule,
-            integrator: sc.integrator_settings(),
+            integrator: sc.integrator_settings_for(2),
             mount: sensor.mount,
             sigma: units::deg_to_rad(sensor.bearing_sigma_deg),
             sample_times,

@@ -43,15 +43,31 @@ fn manoeuvre_window(traj: &dyn Trajectory, states: &[ShipState], after: f64) -> 
     (w.end_s > w.start_s).then_some(w)
 }
 
+/// The side view of a 3-D chain: (along-track distance, depth) of every node, the tow point
+/// at the ship's distance run `s_ship` and each node further back by its horizontal distance
+/// along the cable.
+fn side_view(s_ship: f64, nodes: &[nalgebra::Vector3<f64>]) -> Vec<Vector2<f64>> {
+    let mut along = s_ship;
+    let mut out = Vec::with_capacity(nodes.len());
+    for (k, p) in nodes.iter().enumerate() {
+        if k > 0 {
+            along -= (p.xy() - nodes[k - 1].xy()).norm();
+        }
+        out.push(Vector2::new(along, p.z));
+    }
+    out
+}
+
 impl Engagement {
     /// The engagement of a scenario: the ship's trajectory, the cable model's nodes and array
-    /// CG (by [`cable::array_track`] with the scenario's integrator), the wake-following CG,
+    /// CG (by [`cable::CableModel::track`], planar or 3-D, with the scenario's integrator), the wake-following CG,
     /// the target's nominal straight-line track from `[target]` (when the scenario has one),
     /// and the manoeuvre window, over `[0, simulation.duration_s]`. No estimates: add them
     /// to [`Engagement::estimates`].
     pub fn from_scenario(sc: &Scenario, opts: &EngagementOptions) -> Result<Engagement> {
         opts.validate()?;
-        let model = sc.chain_model();
+        let cable_model = sc.cable_model()?;
+        let model = cable_model.planar();
         let ship = sc.trajectory()?;
         let duration = sc.simulation.duration_s;
         let every = opts
@@ -64,7 +80,8 @@ impl Engagement {
         times.sort_by(f64::total_cmp);
         times.dedup_by(|a, b| (*a - *b).abs() <= 1e-6);
         let settings = sc.integrator_settings();
-        let track = cable::array_track(&model, ship.as_ref(), &times, TowModel::Cable, &settings)?;
+        let track3 = cable_model.track(ship.as_ref(), &times, &settings)?;
+        let track = track3.horizontal();
         let arr = model.array_links();
         let snapshots = snap_times
             .iter()
@@ -74,11 +91,16 @@ impl Engagement {
                     t_s: times[i],
                     nodes: track.nodes[i].clone(),
                     array_nodes: (arr.start, arr.end),
+                    side: if cable_model.dimensions() == 3 {
+                        side_view(ship.distance_run(times[i]), &track3.nodes[i])
+                    } else {
+                        Vec::new()
+                    },
                 })
             })
             .collect();
         let wake_cg = if opts.wake_cg {
-            let w = cable::array_track(&model, ship.as_ref(), &times, TowModel::Wake, &settings)?;
+            let w = cable::array_track(model, ship.as_ref(), &times, TowModel::Wake, &settings)?;
             Some(Track {
                 t_s: times.clone(),
                 pos: w.poses.iter().map(|p| p.cg).collect(),

@@ -171,7 +171,8 @@ impl Engagement {
         let cols = ((width as i32 - 40) / col_w).max(1) as usize;
         let rows = legend.len().div_ceil(cols) as u32;
         let (top, panel_h) = (46u32, 650u32);
-        let legend_top = top + panel_h + 6;
+        let side_h: u32 = if self.has_side_view() { 300 } else { 0 };
+        let legend_top = top + panel_h + side_h + 6;
         let height = legend_top + rows * LEGEND_ROW as u32 + 14;
 
         let (doc, backend) = SvgDoc::new(width, height);
@@ -179,7 +180,11 @@ impl Engagement {
             let root = backend.into_drawing_area();
             draw_page(&doc, &root, &self.title, width)?;
             let (_, rest) = root.split_vertically(top);
-            let (panels, _) = rest.split_vertically(panel_h);
+            let (panels, below) = rest.split_vertically(panel_h);
+            if side_h > 0 {
+                let (side, _) = below.split_vertically(side_h);
+                self.draw_side(&doc, &side)?;
+            }
             let (left, right) = panels.split_horizontally(left_w);
             let overview = self.overview_extent().padded(0.03, 50.0);
             let t_end = self.ship.t_s.last().copied().unwrap_or(0.0);
@@ -214,6 +219,87 @@ impl Engagement {
             root.present()?;
         }
         Ok(doc.finish(&self.title))
+    }
+
+    /// True when some snapshot has a side view (a 3-D cable).
+    fn has_side_view(&self) -> bool {
+        self.snapshots.iter().any(|s| !s.side.is_empty())
+    }
+
+    /// The side view: every snapshot's cable and array as depth (down) against along-track
+    /// distance, metres, the vertical exaggerated.
+    fn draw_side(&self, doc: &SvgDoc, area: &Area) -> Result<()> {
+        let (aw, _) = area.dim_in_pixel();
+        let (cap, body) = area.split_vertically(30);
+        let mut r = Rect::empty();
+        for s in &self.snapshots {
+            r.add_all(&s.side);
+        }
+        if r.is_empty() {
+            return Ok(());
+        }
+        let depth_max = r.y1.max(1.0) * 1.08;
+        let pad = 0.02 * r.width().max(1.0);
+        let (x0, x1) = (r.x0 - pad, r.x1 + pad);
+        let exaggeration = ((x1 - x0) / depth_max) / (f64::from(aw) / 220.0);
+        draw_centered(
+            doc,
+            &cap,
+            &format!(
+                "Side view {}: depth against along-track distance (vertical exaggerated {}x)",
+                self.snapshot_words(),
+                tick_label(exaggeration.round().max(1.0))
+            ),
+            (aw as i32 / 2, 6),
+            bold(PANEL_TITLE_PX),
+            "panel-title",
+        )?;
+        // y is minus the depth, so that the surface is at the top.
+        let mut chart = ChartBuilder::on(&body)
+            .margin_top(4)
+            .margin_right(20)
+            .margin_left(8)
+            .margin_bottom(6)
+            .x_label_area_size(46)
+            .y_label_area_size(64)
+            .build_cartesian_2d(x0..x1, -depth_max..0.0)?;
+        let fmt = |v: &f64| tick_label(*v);
+        let fmt_depth = |v: &f64| tick_label(-*v + 0.0);
+        doc.tagged(Tag::solid("axes side"), || {
+            chart
+                .configure_mesh()
+                .x_desc("along-track distance (m)")
+                .y_desc("depth (m)")
+                .x_label_formatter(&fmt)
+                .y_label_formatter(&fmt_depth)
+                .x_labels(10)
+                .y_labels(5)
+                .label_style(font(LABEL_PX))
+                .axis_desc_style(font(DESC_PX))
+                .bold_line_style(style::GRID.stroke_width(1))
+                .light_line_style(TRANSPARENT)
+                .axis_style(style::INK.stroke_width(1))
+                .draw()
+        })?;
+        let draw = |pts: &[Vector2<f64>], color: RGBAColor, width: u32, class: &str| {
+            doc.set_tag(Some(Tag::solid(format!("{class} side"))));
+            let xy: Vec<(f64, f64)> = pts.iter().map(|p| (p.x, -p.y)).collect();
+            let r = chart
+                .plotting_area()
+                .draw(&PathElement::new(xy, color.stroke_width(width)));
+            doc.set_tag(None);
+            r
+        };
+        for s in &self.snapshots {
+            let (cable, array) = s.side_parts();
+            for part in cable {
+                draw(part, style::CABLE_GREY.to_rgba(), 1, "snapshot-cable")?;
+            }
+            if !array.is_empty() {
+                draw(array, ARRAY_TINT.to_rgba(), 3, "snapshot-array")?;
+            }
+        }
+        Ok(())
     }
 
     /// Draws one panel. `extent` (m) is what must be visible; `outline` (m) is a region to

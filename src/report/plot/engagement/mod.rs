@@ -1,7 +1,8 @@
 //! The engagement picture: the ship's track with the towed cable and array drawn every few
 //! minutes (as in the seed paper's figure of the towed body), the array CG path, the
-//! target's track, optionally a run's estimates with 2-sigma ellipses, and a second panel
-//! enlarged on the manoeuvre.
+//! target's track, optionally a run's estimates with 2-sigma ellipses, a second panel
+//! enlarged on the manoeuvre, and for a 3-D cable a side view below (depth against
+//! along-track distance, the cable at the same instants).
 //!
 //! This module holds the picture's data and its validation; the side computations that
 //! fill it from a scenario or a run are in `compute`, drawing the panels and the legend in
@@ -110,6 +111,11 @@ pub struct Snapshot {
     /// First and last node of the array section (inclusive): `nodes[first..=last]` is drawn
     /// as the array, the rest as cable.
     pub array_nodes: (usize, usize),
+    /// The side view: every node's (along-track distance, depth below the surface), m; the
+    /// along-track distance is the ship's distance run at this time less the node's
+    /// horizontal distance behind the tow point along the cable. Empty for a planar model
+    /// (no side view is drawn unless some snapshot has a depth).
+    pub side: Vec<Vector2<f64>>,
 }
 
 impl Snapshot {
@@ -127,6 +133,23 @@ impl Snapshot {
 
     fn array_part(&self) -> &[Vector2<f64>] {
         &self.nodes[self.array_nodes.0..=self.array_nodes.1]
+    }
+
+    /// The side view's cable parts and array part, as [`Snapshot::cable_parts`] and
+    /// [`Snapshot::array_part`] (empty when there is no side view).
+    fn side_parts(&self) -> (Vec<&[Vector2<f64>]>, &[Vector2<f64>]) {
+        if self.side.len() != self.nodes.len() {
+            return (Vec::new(), &[]);
+        }
+        let (a, b) = self.array_nodes;
+        let mut parts = Vec::new();
+        if a > 0 {
+            parts.push(&self.side[..=a]);
+        }
+        if b + 1 < self.side.len() {
+            parts.push(&self.side[b..]);
+        }
+        (parts, &self.side[a..=b])
     }
 }
 
@@ -282,9 +305,21 @@ impl Engagement {
                     ),
                 ));
             }
+            if !s.side.is_empty() && s.side.len() != s.nodes.len() {
+                return Err(Error::invalid(
+                    SOURCE,
+                    format!("snapshots[{i}].side"),
+                    format!(
+                        "needs one point per node ({}) or none; got {}",
+                        s.nodes.len(),
+                        s.side.len()
+                    ),
+                ));
+            }
             if !s.t_s.is_finite()
                 || s.nodes
                     .iter()
+                    .chain(&s.side)
                     .any(|p| !(p.x.is_finite() && p.y.is_finite()))
             {
                 return Err(Error::invalid(
