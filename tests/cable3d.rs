@@ -899,3 +899,35 @@ fn truth_poses_come_from_the_scenario_chain() {
         );
     }
 }
+
+/// `towed-tma steady` on the 3-D paper scenario prints the settled chain beside the classical
+/// equations; both tow tensions within 1 N of MoorDyn's settled 7827.5 N (the first row of
+/// its 3-D reference; the chain and the classical equations differ by 0.1 N, MoorDyn's
+/// 120 + 46 segments from 60 + 23 by 0.05 N), both array CG depths within 0.1 m of its
+/// 146.586 m.
+#[test]
+fn steady_prints_the_chain_beside_the_classical_equations() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_towed-tma"))
+        .arg("steady")
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let row = |label: &str| -> (f64, f64) {
+        let line = text
+            .lines()
+            .find(|l| l.starts_with(label))
+            .unwrap_or_else(|| panic!("no '{label}' in\n{text}"));
+        let v: Vec<f64> = line[label.len()..]
+            .split_whitespace()
+            .map(|x| x.parse().unwrap())
+            .collect();
+        (v[0], v[1])
+    };
+    let md = &reference("moordyn3d_paper_120_46.csv")[0];
+    let (chain, classical) = row("tow tension, N");
+    assert!((chain - md.tension).abs() < 1.0 && (classical - md.tension).abs() < 1.0);
+    let (chain, classical) = row("array CG depth, m");
+    assert!((chain - md.cg.z).abs() < 0.1 && (classical - md.cg.z).abs() < 0.1);
+    assert!(text.contains("critical angle  10.913 deg"), "{text}");
+}

@@ -97,23 +97,19 @@ pub fn steady3_table(model: &Chain3Model, st: &Steady3) -> String {
         "{:<22} {:>12.1} {:>12.1}",
         "tow tension, N", st.tow_tension_n[0], st.tow_tension_n[1]
     );
-    for (i, name) in ["head", "CG", "tail"].iter().enumerate() {
-        let _ = writeln!(
-            o,
-            "{:<22} {:>12.2} {:>12.2}",
-            format!("array {name} depth, m"),
-            st.array_depth_m[0][i],
-            st.array_depth_m[1][i]
-        );
-    }
-    for (i, name) in ["head", "CG", "tail"].iter().enumerate() {
-        let _ = writeln!(
-            o,
-            "{:<22} {:>12.2} {:>12.2}",
-            format!("array {name} layback, m"),
-            st.array_layback_m[0][i],
-            st.array_layback_m[1][i]
-        );
+    for (what, both) in [
+        ("depth", &st.array_depth_m),
+        ("layback", &st.array_layback_m),
+    ] {
+        for (i, name) in ["head", "CG", "tail"].iter().enumerate() {
+            let _ = writeln!(
+                o,
+                "{:<22} {:>12.2} {:>12.2}",
+                format!("array {name} {what}, m"),
+                both[0][i],
+                both[1][i]
+            );
+        }
     }
     let _ = writeln!(
         o,

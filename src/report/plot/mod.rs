@@ -76,6 +76,18 @@ const LABEL_PX: f64 = 13.0;
 const DESC_PX: f64 = 14.0;
 const LEGEND_PX: f64 = 13.0;
 
+/// The house style of every chart's axes (tick labels, axis descriptions, grid, axis lines),
+/// applied to a mesh whose descriptions, formatters and label counts are set.
+fn house_mesh<'m, 'a, 'b, X: Ranged, Y: Ranged, DB: DrawingBackend>(
+    mesh: &'m mut plotters::chart::MeshStyle<'a, 'b, X, Y, DB>,
+) -> &'m mut plotters::chart::MeshStyle<'a, 'b, X, Y, DB> {
+    mesh.label_style(font(LABEL_PX))
+        .axis_desc_style(font(DESC_PX))
+        .bold_line_style(style::GRID.stroke_width(1))
+        .light_line_style(TRANSPARENT)
+        .axis_style(style::INK.stroke_width(1))
+}
+
 fn font(px: f64) -> TextStyle<'static> {
     ("sans-serif", px).into_font().color(&style::INK)
 }

@@ -14,8 +14,8 @@ use crate::report::plot::geom::{
 use crate::report::plot::style::{self, pair_class};
 use crate::report::plot::svg::{SvgDoc, Tag, TaggedSvg, text_width_px};
 use crate::report::plot::{
-    Area, DESC_PX, LABEL_PX, LEGEND_ROW, LegendEntry, PANEL_TITLE_PX, Swatch, bold, draw_centered,
-    draw_legend, draw_page, font, legend_entry_width,
+    Area, LABEL_PX, LEGEND_ROW, LegendEntry, PANEL_TITLE_PX, Swatch, bold, draw_centered,
+    draw_legend, draw_page, font, house_mesh, legend_entry_width,
 };
 
 impl Engagement {
@@ -266,20 +266,17 @@ impl Engagement {
         let fmt = |v: &f64| tick_label(*v);
         let fmt_depth = |v: &f64| tick_label(-*v + 0.0);
         doc.tagged(Tag::solid("axes side"), || {
-            chart
-                .configure_mesh()
-                .x_desc("along-track distance (m)")
-                .y_desc("depth (m)")
-                .x_label_formatter(&fmt)
-                .y_label_formatter(&fmt_depth)
-                .x_labels(10)
-                .y_labels(5)
-                .label_style(font(LABEL_PX))
-                .axis_desc_style(font(DESC_PX))
-                .bold_line_style(style::GRID.stroke_width(1))
-                .light_line_style(TRANSPARENT)
-                .axis_style(style::INK.stroke_width(1))
-                .draw()
+            house_mesh(
+                chart
+                    .configure_mesh()
+                    .x_desc("along-track distance (m)")
+                    .y_desc("depth (m)")
+                    .x_label_formatter(&fmt)
+                    .y_label_formatter(&fmt_depth)
+                    .x_labels(10)
+                    .y_labels(5),
+            )
+            .draw()
         })?;
         let draw = |pts: &[Vector2<f64>], color: RGBAColor, width: u32, class: &str| {
             doc.set_tag(Some(Tag::solid(format!("{class} side"))));
@@ -345,20 +342,17 @@ impl Engagement {
         let fmt = |v: &f64| tick_label(*v);
         let panel = if zoom.is_some() { "zoom" } else { "overview" };
         doc.tagged(Tag::solid(format!("axes {panel}")), || {
-            chart
-                .configure_mesh()
-                .x_desc(format!("east ({unit})"))
-                .y_desc(format!("north ({unit})"))
-                .x_label_formatter(&fmt)
-                .y_label_formatter(&fmt)
-                .x_labels(8)
-                .y_labels(8)
-                .label_style(font(LABEL_PX))
-                .axis_desc_style(font(DESC_PX))
-                .bold_line_style(style::GRID.stroke_width(1))
-                .light_line_style(TRANSPARENT)
-                .axis_style(style::INK.stroke_width(1))
-                .draw()
+            house_mesh(
+                chart
+                    .configure_mesh()
+                    .x_desc(format!("east ({unit})"))
+                    .y_desc(format!("north ({unit})"))
+                    .x_label_formatter(&fmt)
+                    .y_label_formatter(&fmt)
+                    .x_labels(8)
+                    .y_labels(8),
+            )
+            .draw()
         })?;
         let p = Painter {
             doc,

@@ -118,21 +118,26 @@ pub struct Snapshot {
     pub side: Vec<Vector2<f64>>,
 }
 
+/// The cable parts (tow point to array head, array tail to the tail) and the array part of
+/// one polyline of a snapshot's nodes, split at `array_nodes` (see [`Snapshot`]).
+fn split_parts<T>(pts: &[T], (a, b): (usize, usize)) -> (Vec<&[T]>, &[T]) {
+    let mut parts = Vec::new();
+    if a > 0 {
+        parts.push(&pts[..=a]);
+    }
+    if b + 1 < pts.len() {
+        parts.push(&pts[b..]);
+    }
+    (parts, &pts[a..=b])
+}
+
 impl Snapshot {
     fn cable_parts(&self) -> Vec<&[Vector2<f64>]> {
-        let (a, b) = self.array_nodes;
-        let mut parts = Vec::new();
-        if a > 0 {
-            parts.push(&self.nodes[..=a]);
-        }
-        if b + 1 < self.nodes.len() {
-            parts.push(&self.nodes[b..]);
-        }
-        parts
+        split_parts(&self.nodes, self.array_nodes).0
     }
 
     fn array_part(&self) -> &[Vector2<f64>] {
-        &self.nodes[self.array_nodes.0..=self.array_nodes.1]
+        split_parts(&self.nodes, self.array_nodes).1
     }
 
     /// The side view's cable parts and array part, as [`Snapshot::cable_parts`] and
@@ -141,15 +146,7 @@ impl Snapshot {
         if self.side.len() != self.nodes.len() {
             return (Vec::new(), &[]);
         }
-        let (a, b) = self.array_nodes;
-        let mut parts = Vec::new();
-        if a > 0 {
-            parts.push(&self.side[..=a]);
-        }
-        if b + 1 < self.side.len() {
-            parts.push(&self.side[b..]);
-        }
-        (parts, &self.side[a..=b])
+        split_parts(&self.side, self.array_nodes)
     }
 }
 

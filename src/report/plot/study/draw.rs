@@ -11,8 +11,8 @@ use crate::report::plot::geom::{log_range, log_ticks, tick_label};
 use crate::report::plot::style::{self, pair_class};
 use crate::report::plot::svg::{SvgDoc, Tag, TaggedSvg};
 use crate::report::plot::{
-    Area, DESC_PX, LABEL_PX, LEGEND_ROW, LegendEntry, PANEL_TITLE_PX, Swatch, bold, draw_centered,
-    draw_legend, draw_page, font,
+    Area, LABEL_PX, LEGEND_ROW, LegendEntry, PANEL_TITLE_PX, Swatch, bold, draw_centered,
+    draw_legend, draw_page, font, house_mesh,
 };
 
 impl Study {
@@ -355,20 +355,17 @@ fn log_chart<'a>(
     let fx = |v: &f64| tick_label(*v);
     let fy = |v: &f64| tick_label(*v);
     doc.tagged(Tag::solid(format!("axes {panel}")), || {
-        chart
-            .configure_mesh()
-            .x_desc("time (min)")
-            .y_desc(y_desc)
-            .x_label_formatter(&fx)
-            .y_label_formatter(&fy)
-            .x_labels(12)
-            .y_labels(10)
-            .label_style(font(LABEL_PX))
-            .axis_desc_style(font(DESC_PX))
-            .bold_line_style(style::GRID.stroke_width(1))
-            .light_line_style(TRANSPARENT)
-            .axis_style(style::INK.stroke_width(1))
-            .draw()
+        house_mesh(
+            chart
+                .configure_mesh()
+                .x_desc("time (min)")
+                .y_desc(y_desc)
+                .x_label_formatter(&fx)
+                .y_label_formatter(&fy)
+                .x_labels(12)
+                .y_labels(10),
+        )
+        .draw()
     })?;
     doc.tagged(Tag::solid(format!("frame {panel}")), || {
         chart.plotting_area().draw(&Rectangle::new(
