@@ -38,7 +38,10 @@ pub struct SensorPose {
     pub t: f64,
     /// Horizontal position, m (for a towed array the horizontal projection of the CG).
     pub position: Vector2<f64>,
-    /// Axis heading, radians (mathematical; the horizontal heading of the array chord).
+    /// Axis heading (direction from tail to head of the horizontal projection of the array
+    /// chord), mathematical radians (counter-clockwise from east;
+    /// `units::math_rad_to_nautical_deg` gives the nautical one). For a sensor at the ship:
+    /// the ship's course over ground, also mathematical radians.
     pub heading: f64,
     /// Depth below the surface, m (z positive down; 0 for ship, hull, wake and planar).
     pub depth: f64,

@@ -34,7 +34,7 @@ impl Scenario {
     }
 
     /// The truth's cable model: the `[cable]` table in its `dimensions` (see
-    /// [`cable_model_from`]).
+    /// [`Scenario::cable_model_with`]).
     pub fn cable_model(&self) -> Result<CableModel> {
         self.cable_model_with(&self.cable, self.cable.dimensions, self.current())
     }

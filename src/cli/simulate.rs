@@ -141,6 +141,7 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<()> {
     let mut sc = a.scenario.load()?;
     a.apply(&mut sc);
     sc.validate()?;
+    super::common::warn_simulation_track_extension(&sc)?;
     let cable_model = sc.cable_model()?;
     let model = cable_model.planar();
     let ship = sc.trajectory()?;

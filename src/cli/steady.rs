@@ -19,6 +19,7 @@ pub struct SteadyArgs {
 /// under standard gravity (the planar chain itself has no weight).
 pub fn run(a: &SteadyArgs) -> anyhow::Result<()> {
     let sc = a.scenario.load()?;
+    super::common::warn_simulation_track_extension(&sc)?;
     let ship = sc.trajectory()?;
     let v = ship.state(0.0).vel - sc.current();
     match sc.cable_model()? {

@@ -70,8 +70,8 @@ impl IntegratorSpec {
     /// The method for a chain of `dimensions` (2 or 3): the one given, else the planar
     /// chain's adaptive RK4(3) and the 3-D chain's implicit ROS2, which on the paper scenario
     /// at 20 + 6 links keeps the MoorDyn agreement of the adaptive pair (1.93 m horizontal,
-    /// 0.12 m depth at tolerance 1e-5 against 1.93 m, 0.12 m at 1e-6) in a seventh of its time
-    /// (`cargo bench --bench cable3d`; README, *The cable in three dimensions*).
+    /// 0.12 m depth at tolerance 1e-5 against 1.93 m, 0.12 m at 1e-6) in a sixth of its time
+    /// (`cargo bench --bench cable3d`; README, *Performance*).
     pub fn method_for(&self, dimensions: u8) -> MethodName {
         self.method.unwrap_or(if dimensions == 3 {
             MethodName::Implicit
