@@ -112,6 +112,10 @@ pub struct ShipSpec {
     pub track_file: Option<PathBuf>,
     /// Standard deviation of the recorded fixes, m (default 0: interpolate).
     pub track_sigma_m: f64,
+    /// Depth of the tow point below the surface, m (a 3-D key, >= 0; default
+    /// [`DEFAULT_TOW_DEPTH_M`]). Absent from the resolved file when not given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tow_depth_m: Option<f64>,
     /// What to do when the recorded track (`track_file`) does not cover the times a command
     /// needs (the simulation's `0 ..= simulation.duration_s`; for `track`, `0` to the last
     /// bearing): `"refuse"` (default: an error saying what to add) or `"extend"` (straight
@@ -140,6 +144,10 @@ impl BeyondTrack {
     }
 }
 
+/// Default tow-point depth of the 3-D chain, m: the MoorDyn reference runs' 5 m (a tow point
+/// at a ship's stern, a few metres below the waterline).
+pub const DEFAULT_TOW_DEPTH_M: f64 = 5.0;
+
 impl ShipSpec {
     /// The inputs of the closed-form schedule: start position (m), speed (m/s; NaN when
     /// `speed_kn` is absent), initial nautical course (NaN when absent) and the legs.
@@ -165,6 +173,9 @@ impl ShipSpec {
         t.finite("x_m", self.x_m, "m")?;
         t.finite("y_m", self.y_m, "m")?;
         t.finite_nonneg("track_sigma_m", self.track_sigma_m, "m")?;
+        if let Some(d) = self.tow_depth_m {
+            t.finite_nonneg("tow_depth_m", d, "m below the surface")?;
+        }
         if self.track_file.is_some() {
             if !self.legs.is_empty() {
                 return Err(t.err(
