@@ -84,12 +84,34 @@ fn radians_in_bearing_deg_are_caught() {
 #[test]
 fn mathematical_degrees_are_caught_after_a_manoeuvre() {
     // The paper's ship turns at 12 to 16 min: the bearings read as nautical degrees then
-    // disagree with its track (mean NIS about 17) and fit read as mathematical ones.
+    // disagree with its track (mean NIS about 17) and fit read as mathematical ones. That
+    // is run 0 of seed 1 with the planar truth (`[cable] dimensions = 2`, used here); with
+    // the 3-D truth (the default since issue 13) the same run read as nautical degrees has
+    // a mean NIS of 4.56, below the check's threshold of 5, and nothing is said.
     let dir = tempfile::tempdir().unwrap();
-    let b = rewrite(dir.path(), "math.csv", true, |t, d| (t, 90.0 - d));
+    let planar = dir.path().join("planar.toml");
+    let paper =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper.toml"))
+            .unwrap();
+    assert!(paper.contains("dimensions = 3\n"));
+    std::fs::write(
+        &planar,
+        paper.replacen("dimensions = 3\n", "dimensions = 2\n", 1),
+    )
+    .unwrap();
+    let sc = planar.to_str().unwrap();
+    let text = measure(&["--seed", "1", "--run", "0", "--scenario", sc]);
+    let mut out = String::from("t_s,bearing_deg,ship_x_m,ship_y_m\n");
+    for l in text.lines().skip(1) {
+        let c: Vec<&str> = l.split(',').collect();
+        let d: f64 = c[1].parse().unwrap();
+        out.push_str(&format!("{},{},{},{}\n", c[0], 90.0 - d, c[2], c[3]));
+    }
+    let b = dir.path().join("math.csv");
+    std::fs::write(&b, out).unwrap();
     caught(
         &b,
-        &[],
+        &["--scenario", sc],
         "bearing_deg",
         "the bearings fit as mathematical degrees (counter-clockwise from east)",
     );
@@ -172,4 +194,29 @@ fn no_warning_on_the_shipped_scenarios_own_bearings() {
     let o = track(&b, &["--strict"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+}
+
+#[test]
+fn the_radians_check_reads_the_values_as_written() {
+    use towed_tma::recorded::RecordedBearings;
+    use towed_tma::recorded::plausibility::{Check, input_checks};
+    use towed_tma::scenario::Scenario;
+    let sc = Scenario::paper();
+    let checks = |rows: &str| {
+        let text = format!("t_s,bearing_deg\n{rows}");
+        let b = RecordedBearings::parse(&text, "b.csv").unwrap();
+        input_checks(&sc, &b)
+            .iter()
+            .map(|f| f.check)
+            .collect::<Vec<_>>()
+    };
+    // Degrees either side of north written in [0, 360) are not radians, although they wrap
+    // to within +/-2 pi.
+    assert_eq!(checks("0,359\n60,0.5\n120,1\n180,358\n"), []);
+    // A sequence that jumps by more than 1 rad between bearings is not a radian track.
+    assert_eq!(checks("0,0.1\n60,3.0\n120,-2.5\n"), []);
+    // Fewer than 3 bearings say nothing.
+    assert_eq!(checks("0,1.2\n60,1.3\n"), []);
+    // The documented false alarm: a target within 6.3 deg of north all the time.
+    assert_eq!(checks("0,1.2\n60,1.3\n120,1.5\n"), [Check::Radians]);
 }

@@ -70,7 +70,8 @@ impl PyScenario {
 
     /// A copy with the named values replaced (the flags of `towed-tma simulate`), validated.
     #[pyo3(signature = (*, cable_links=None, array_links=None, drag=None, added_mass=None,
-                        method=None, tol=None, dt_s=None, every_s=None, duration_s=None))]
+                        method=None, dimensions=None, tol=None, dt_s=None, every_s=None,
+                        duration_s=None))]
     #[allow(clippy::too_many_arguments)]
     fn replace(
         &self,
@@ -79,6 +80,7 @@ impl PyScenario {
         drag: Option<&str>,
         added_mass: Option<f64>,
         method: Option<&str>,
+        dimensions: Option<u8>,
         tol: Option<f64>,
         dt_s: Option<f64>,
         every_s: Option<f64>,
@@ -132,6 +134,7 @@ impl PyScenario {
             drag,
             added_mass,
             method,
+            dimensions,
             tol,
             dt_s,
             every_s,
@@ -284,17 +287,25 @@ fn simulate_csv(
         }
     };
     let sc = &scenario.sc;
+    // The calls of `towed-tma simulate` (src/cli/simulate.rs).
     py.detach(|| {
-        let model = sc.chain_model();
+        let cable_model = sc.cable_model()?;
         let ship = sc.trajectory()?;
         let times = sc.output_times();
-        let track = cable::array_track(
-            &model,
-            ship.as_ref(),
-            &times,
-            kind,
-            &sc.integrator_settings(),
-        )?;
+        let settings = sc.integrator_settings();
+        let track = match kind {
+            TowModel::Cable => cable_model.track(ship.as_ref(), &times, &settings)?,
+            TowModel::Wake => {
+                let w = cable::array_track(
+                    cable_model.planar(),
+                    ship.as_ref(),
+                    &times,
+                    kind,
+                    &settings,
+                )?;
+                cable::ArrayTrack3::from_planar(&w, &vec![0.0; times.len()])
+            }
+        };
         Ok(report::simulate_csv(&track, nodes))
     })
     .map_err(|e| py_err(None, e))

@@ -18,6 +18,8 @@ pub struct Overrides {
     pub added_mass: Option<f64>,
     /// The integration method.
     pub method: Option<MethodName>,
+    /// The cable model's dimensions (`[cable] dimensions`: 3 or 2).
+    pub dimensions: Option<u8>,
     /// The adaptive methods' relative and absolute tolerance (both).
     pub tol: Option<f64>,
     /// The fixed RK4 step, s.
@@ -47,14 +49,17 @@ impl Overrides {
             sc.cable.drag = d;
         }
         if let Some(m) = self.method {
-            sc.integrator.method = m;
+            sc.integrator.method = Some(m);
+        }
+        if let Some(d) = self.dimensions {
+            sc.cable.dimensions = d;
         }
         if let Some(dt) = self.dt_s {
             sc.integrator.dt_s = dt;
         }
         if let Some(tol) = self.tol {
-            sc.integrator.rel_tol = tol;
-            sc.integrator.abs_tol = tol;
+            sc.integrator.rel_tol = Some(tol);
+            sc.integrator.abs_tol = Some(tol);
         }
         if let Some(e) = self.every_s {
             sc.simulation.every_s = e;

@@ -161,6 +161,7 @@ _OVERRIDES = (
     "drag",
     "added_mass",
     "method",
+    "dimensions",
     "tol",
     "dt_s",
     "every_s",
@@ -177,7 +178,7 @@ def _with_overrides(sc: "Scenario", overrides: dict) -> "Scenario":
     kw = {k: v for k, v in overrides.items() if v is not None}
     if not kw:
         return sc
-    for k in ("cable_links", "array_links"):
+    for k in ("cable_links", "array_links", "dimensions"):
         if k in kw:
             kw[k] = _int(k, kw[k], 1)
     for k in ("added_mass", "tol", "dt_s", "every_s", "duration_s"):
