@@ -105,6 +105,7 @@ pub fn run(a: &McArgs) -> anyhow::Result<()> {
         None => 0..a.runs,
     };
     let mut sc = a.scenario.load()?;
+    super::common::warn_simulation_track_extension(&sc)?;
     a.particles
         .apply("mc", &mut sc, filters.iter().map(String::as_str));
     let engagement = Engagement::from_scenario(&sc)?;
