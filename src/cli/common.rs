@@ -80,6 +80,10 @@ impl CsvOutArg {
     }
 }
 
+/// The default filter of `track`, `plan` and `plot engagement --sensor`: the best one of the
+/// README's main table (the Gaussian-sum cubature filter).
+pub const DEFAULT_FILTER: &str = "gsckf";
+
 /// `--particles N`: the particle count of the particle filter `pf`, replacing the
 /// scenario's `[tracker.pf] particles` for this command.
 #[derive(Args, Debug)]
@@ -120,10 +124,6 @@ pub fn particle_count(s: &str) -> Result<usize, String> {
         Err(_) => Err(format!("'{s}' is not a positive integer")),
     }
 }
-
-/// The default filter of `track`, `plan` and `plot engagement --sensor`: the best one of the
-/// README's main table (the Gaussian-sum cubature filter).
-pub const DEFAULT_FILTER: &str = "gsckf";
 
 /// Value parser of a flag naming one built-in tracker (`--filter ukf`): the registry's
 /// names, each with its description in the help.

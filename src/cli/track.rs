@@ -94,7 +94,6 @@ pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
         "{}",
         assumptions(&sc, &input, &a.filter, sensor, &a.tuning)?
     );
-    track_checks::warn(&findings, &input.name);
     if random {
         eprintln!(
             "track: {} drew its random numbers from the stream of seed {}, run {}{}",
@@ -113,6 +112,7 @@ pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
             a.filter
         );
     }
+    track_checks::warn(&findings, &input.name);
     Ok(())
 }
 
