@@ -271,8 +271,8 @@ impl GsCkfRun<'_> {
 }
 
 mod split;
-use split::split_three_with;
 pub use split::{Nonlinearity, nonlinearity, split_three, split_two};
+use split::{nonlinearity_with_points, split_three_with};
 
 /// The cubature Kalman filter's update (as [`SigmaPointKf::cubature`] computes it) of the
 /// Gaussian `state` whose points are `state.mean +/- L e_i` for the given factor
@@ -345,7 +345,7 @@ impl TrackerRun for GsCkfRun<'_> {
         for (s, &lw) in self.states.iter().zip(&self.log_w) {
             let res: Result<()> = (|| {
                 let pred = ckf.predict(s, self.motion, dt)?;
-                let nl = nonlinearity(ckf, &pred.state, &m.model)?;
+                let (nl, pts, zs) = nonlinearity_with_points(ckf, &pred.state, &m.model)?;
                 let nu = nl.measure;
                 let may_split = !cfg.keep_splits || alive + 2 <= cfg.max_components;
                 if nu > cfg.split_threshold && may_split {
@@ -403,7 +403,13 @@ impl TrackerRun for GsCkfRun<'_> {
                         nonlin.push(nu);
                     }
                 } else {
-                    let u = ckf.update(&pred, &m.value, &m.model)?;
+                    let u = if pred.propagated.is_none() {
+                        // The same points and bearings `ckf.update` would draw and evaluate.
+                        let zs = zs.map(nalgebra::Vector1::new);
+                        ckf.update_from_points(&pred.state, &pts, &zs, &m.value, &m.model)?
+                    } else {
+                        ckf.update(&pred, &m.value, &m.model)?
+                    };
                     prior_log_w.push(lw);
                     innovations.push(u.innovation);
                     log_w.push(lw + mixture::log_likelihood(&u.innovation));

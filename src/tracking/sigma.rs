@@ -351,9 +351,6 @@ impl Filter for SigmaPointKf {
         z: &SVector<f64, M>,
         model: &H,
     ) -> Result<Update<M>> {
-        let w = &self.weights;
-        let x = &prediction.state.mean;
-        let p = &prediction.state.cov;
         let mut redrawn = [StateVector::zeros(); SIGMA_POINTS];
         let pts = match &prediction.propagated {
             Some(pts) => pts,
@@ -370,7 +367,28 @@ impl Filter for SigmaPointKf {
         for (zi, xi) in zs.iter_mut().zip(pts) {
             *zi = model.predict(xi);
         }
-        let z_bar = model.mean(&zs, &w.mean);
+        self.update_from_points(&prediction.state, pts, &zs, z, model)
+    }
+}
+
+impl SigmaPointKf {
+    /// The update of [`Filter::update`] given the points `pts` of the predicted `state`
+    /// and their predicted measurements `zs = h(pts)`, for a caller that already has them
+    /// (the GS-CKF's nonlinearity measure evaluates the same points); the same arithmetic,
+    /// so the same bits.
+    #[inline]
+    pub(crate) fn update_from_points<H: MeasurementModel<M> + ?Sized, const M: usize>(
+        &self,
+        state: &GaussianState,
+        pts: &[StateVector; SIGMA_POINTS],
+        zs: &[SVector<f64, M>; SIGMA_POINTS],
+        z: &SVector<f64, M>,
+        model: &H,
+    ) -> Result<Update<M>> {
+        let w = &self.weights;
+        let x = &state.mean;
+        let p = &state.cov;
+        let z_bar = model.mean(zs, &w.mean);
         // S = sum Wc_i r_i r_i^T + R and Pxz = sum Wc_i d_i r_i^T as products with
         // D_w = [Wc_i d_i] and the residual matrix [r_i].
         let mut res = SMatrix::<f64, M, SIGMA_POINTS>::zeros();

@@ -37,6 +37,20 @@ pub fn nonlinearity(
     state: &GaussianState,
     model: &BearingModel,
 ) -> Result<Nonlinearity> {
+    nonlinearity_with_points(ckf, state, model).map(|(nl, _, _)| nl)
+}
+
+/// [`nonlinearity`], also returning the cubature points it drew and their bearings, so that
+/// an unsplit component's update reuses them instead of factorising and evaluating again.
+pub(super) fn nonlinearity_with_points(
+    ckf: &SigmaPointKf,
+    state: &GaussianState,
+    model: &BearingModel,
+) -> Result<(
+    Nonlinearity,
+    [StateVector; SIGMA_POINTS],
+    [f64; SIGMA_POINTS],
+)> {
     let pts = ckf.sigma_points(state)?;
     let n = STATE_DIM as f64;
     let w = 1.0 / (2.0 * n);
@@ -137,11 +151,15 @@ pub fn nonlinearity(
             context: "GS-CKF nonlinearity measure".to_string(),
         });
     }
-    Ok(Nonlinearity {
-        measure,
-        direction,
-        direction_mahalanobis2: m2,
-    })
+    Ok((
+        Nonlinearity {
+            measure,
+            direction,
+            direction_mahalanobis2: m2,
+        },
+        pts,
+        zs,
+    ))
 }
 
 /// The unit eigenvector of the largest eigenvalue of the symmetric `m` (first in order on
