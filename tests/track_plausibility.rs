@@ -84,12 +84,34 @@ fn radians_in_bearing_deg_are_caught() {
 #[test]
 fn mathematical_degrees_are_caught_after_a_manoeuvre() {
     // The paper's ship turns at 12 to 16 min: the bearings read as nautical degrees then
-    // disagree with its track (mean NIS about 17) and fit read as mathematical ones.
+    // disagree with its track (mean NIS about 17) and fit read as mathematical ones. That
+    // is run 0 of seed 1 with the planar truth (`[cable] dimensions = 2`, used here); with
+    // the 3-D truth (the default since issue 13) the same run read as nautical degrees has
+    // a mean NIS of 4.56, below the check's threshold of 5, and nothing is said.
     let dir = tempfile::tempdir().unwrap();
-    let b = rewrite(dir.path(), "math.csv", true, |t, d| (t, 90.0 - d));
+    let planar = dir.path().join("planar.toml");
+    let paper =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper.toml"))
+            .unwrap();
+    assert!(paper.contains("dimensions = 3\n"));
+    std::fs::write(
+        &planar,
+        paper.replacen("dimensions = 3\n", "dimensions = 2\n", 1),
+    )
+    .unwrap();
+    let sc = planar.to_str().unwrap();
+    let text = measure(&["--seed", "1", "--run", "0", "--scenario", sc]);
+    let mut out = String::from("t_s,bearing_deg,ship_x_m,ship_y_m\n");
+    for l in text.lines().skip(1) {
+        let c: Vec<&str> = l.split(',').collect();
+        let d: f64 = c[1].parse().unwrap();
+        out.push_str(&format!("{},{},{},{}\n", c[0], 90.0 - d, c[2], c[3]));
+    }
+    let b = dir.path().join("math.csv");
+    std::fs::write(&b, out).unwrap();
     caught(
         &b,
-        &[],
+        &["--scenario", sc],
         "bearing_deg",
         "the bearings fit as mathematical degrees (counter-clockwise from east)",
     );

@@ -1,7 +1,8 @@
 //! The engagement picture: the ship's track with the towed cable and array drawn every few
 //! minutes (as in the seed paper's figure of the towed body), the array CG path, the
-//! target's track, optionally a run's estimates with 2-sigma ellipses, and a second panel
-//! enlarged on the manoeuvre.
+//! target's track, optionally a run's estimates with 2-sigma ellipses, a second panel
+//! enlarged on the manoeuvre, and for a 3-D cable a side view below (depth against
+//! along-track distance, the cable at the same instants).
 //!
 //! This module holds the picture's data and its validation; the side computations that
 //! fill it from a scenario or a run are in `compute`, drawing the panels and the legend in
@@ -110,23 +111,42 @@ pub struct Snapshot {
     /// First and last node of the array section (inclusive): `nodes[first..=last]` is drawn
     /// as the array, the rest as cable.
     pub array_nodes: (usize, usize),
+    /// The side view: every node's (along-track distance, depth below the surface), m; the
+    /// along-track distance is the ship's distance run at this time less the node's
+    /// horizontal distance behind the tow point along the cable. Empty for a planar model
+    /// (no side view is drawn unless some snapshot has a depth).
+    pub side: Vec<Vector2<f64>>,
+}
+
+/// The cable parts (tow point to array head, array tail to the tail) and the array part of
+/// one polyline of a snapshot's nodes, split at `array_nodes` (see [`Snapshot`]).
+fn split_parts<T>(pts: &[T], (a, b): (usize, usize)) -> (Vec<&[T]>, &[T]) {
+    let mut parts = Vec::new();
+    if a > 0 {
+        parts.push(&pts[..=a]);
+    }
+    if b + 1 < pts.len() {
+        parts.push(&pts[b..]);
+    }
+    (parts, &pts[a..=b])
 }
 
 impl Snapshot {
     fn cable_parts(&self) -> Vec<&[Vector2<f64>]> {
-        let (a, b) = self.array_nodes;
-        let mut parts = Vec::new();
-        if a > 0 {
-            parts.push(&self.nodes[..=a]);
-        }
-        if b + 1 < self.nodes.len() {
-            parts.push(&self.nodes[b..]);
-        }
-        parts
+        split_parts(&self.nodes, self.array_nodes).0
     }
 
     fn array_part(&self) -> &[Vector2<f64>] {
-        &self.nodes[self.array_nodes.0..=self.array_nodes.1]
+        split_parts(&self.nodes, self.array_nodes).1
+    }
+
+    /// The side view's cable parts and array part, as [`Snapshot::cable_parts`] and
+    /// [`Snapshot::array_part`] (empty when there is no side view).
+    fn side_parts(&self) -> (Vec<&[Vector2<f64>]>, &[Vector2<f64>]) {
+        if self.side.len() != self.nodes.len() {
+            return (Vec::new(), &[]);
+        }
+        split_parts(&self.side, self.array_nodes)
     }
 }
 
@@ -282,9 +302,21 @@ impl Engagement {
                     ),
                 ));
             }
+            if !s.side.is_empty() && s.side.len() != s.nodes.len() {
+                return Err(Error::invalid(
+                    SOURCE,
+                    format!("snapshots[{i}].side"),
+                    format!(
+                        "needs one point per node ({}) or none; got {}",
+                        s.nodes.len(),
+                        s.side.len()
+                    ),
+                ));
+            }
             if !s.t_s.is_finite()
                 || s.nodes
                     .iter()
+                    .chain(&s.side)
                     .any(|p| !(p.x.is_finite() && p.y.is_finite()))
             {
                 return Err(Error::invalid(
