@@ -91,6 +91,28 @@ pub enum Error {
         message: String,
     },
 
+    /// The work a command is asked to do is beyond its limit ([`crate::limits`]): refused
+    /// before it starts, an input error (the likely cause is a unit slip in a file or flag).
+    #[error("{what}: {message}")]
+    TooLarge {
+        /// What was estimated and where it came from.
+        what: String,
+        /// The estimate, the limit, the likely slip and the flag that lifts the limit.
+        message: String,
+    },
+
+    /// Memory for a requested size could not be reserved (the size was allowed past its
+    /// limit, or the machine has less memory than the limit assumes).
+    #[error("{what}: cannot reserve memory for {count} values ({bytes:.3e} bytes)")]
+    OutOfMemory {
+        /// What the memory was for.
+        what: String,
+        /// Number of values.
+        count: f64,
+        /// Bytes asked for.
+        bytes: f64,
+    },
+
     /// A picture could not be drawn (the plotting library refused the layout).
     #[error("plot: {message}")]
     Plot {
@@ -105,7 +127,7 @@ impl Error {
     pub fn is_input(&self) -> bool {
         matches!(
             self,
-            Error::Io { .. } | Error::Invalid { .. } | Error::Csv { .. }
+            Error::Io { .. } | Error::Invalid { .. } | Error::Csv { .. } | Error::TooLarge { .. }
         )
     }
 

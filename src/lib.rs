@@ -32,7 +32,7 @@
 //!
 //! | layer | modules | holds |
 //! |------:|---------|-------|
-//! | 0 | [`error`], then [`units`], [`quadrature`], [`fastmath`], [`csvio`] | the ground floor (`error` beneath the other four) |
+//! | 0 | [`error`], then [`units`], [`quadrature`], [`fastmath`], [`csvio`], [`limits`] | the ground floor (`error` beneath the other five) |
 //! | 1 | [`scenario`] | the scenario file as plain data: schema, defaults, validation |
 //! | 2 | [`ship`] | tow-point trajectories: legs and turns, recorded tracks |
 //! | 3 | [`cable`] | the chain of links, drag, integrators, steady state, wake |
@@ -69,6 +69,7 @@ pub mod csvio;
 pub mod engagement;
 pub mod error;
 pub mod fastmath;
+pub mod limits;
 pub mod metrics;
 pub mod montecarlo;
 pub mod planner;

@@ -18,7 +18,7 @@ const LAYERS: &[(&str, &[&str])] = &[
     ("0 (ground floor: error)", &["error"]),
     (
         "0 (ground floor)",
-        &["units", "quadrature", "fastmath", "csvio"],
+        &["units", "quadrature", "fastmath", "csvio", "limits"],
     ),
     ("1", &["scenario"]),
     ("2", &["ship"]),

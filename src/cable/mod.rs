@@ -23,7 +23,8 @@ pub use chain3d::{ArrayPose3, Chain3Model, Chart, Workspace3};
 pub use from_scenario::chain_model_from;
 pub use integrate::{Method, OdeSystem, Stats};
 pub use sim::{
-    CableRun, ChainSystem, IntegratorSettings, Sample, simulate, straight_initial_state,
+    CableRun, ChainSystem, IntegratorSettings, Sample, simulate, simulate_with_progress,
+    straight_initial_state,
 };
 pub use sim3d::{
     ArrayTrack3, Cable3Run, Chain3System, Sample3, Start3, array_track3, initial_state3, simulate3,
@@ -79,9 +80,22 @@ pub fn array_track(
     kind: TowModel,
     settings: &IntegratorSettings,
 ) -> Result<ArrayTrack> {
+    array_track_with_progress(model, ship, times, kind, settings, &|_| {})
+}
+
+/// [`array_track`], calling `progress(t)` at every output time `t` the cable model reaches
+/// (for a progress bar; it does not change the track).
+pub fn array_track_with_progress(
+    model: &ChainModel,
+    ship: &dyn Trajectory,
+    times: &[f64],
+    kind: TowModel,
+    settings: &IntegratorSettings,
+    progress: &dyn Fn(f64),
+) -> Result<ArrayTrack> {
     let (ship_states, nodes, stats) = match kind {
         TowModel::Cable => {
-            let run = simulate(model, ship, times, settings)?;
+            let run = sim::simulate_with_progress(model, ship, times, settings, progress)?;
             let nodes = (0..run.samples.len())
                 .map(|i| run.nodes(model, i))
                 .collect();

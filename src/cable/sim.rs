@@ -163,6 +163,18 @@ pub fn simulate(
     times: &[f64],
     settings: &IntegratorSettings,
 ) -> Result<CableRun> {
+    simulate_with_progress(model, ship, times, settings, &|_| {})
+}
+
+/// [`simulate`], calling `progress(t)` at every output time `t` reached (for a progress
+/// bar; it does not change the run).
+pub fn simulate_with_progress(
+    model: &ChainModel,
+    ship: &dyn Trajectory,
+    times: &[f64],
+    settings: &IntegratorSettings,
+    progress: &dyn Fn(f64),
+) -> Result<CableRun> {
     let Some(&t0) = times.first() else {
         return Ok(CableRun {
             samples: Vec::new(),
@@ -196,6 +208,7 @@ pub fn simulate(
                 theta: y[..n].to_vec(),
                 thetadot: y[n..].to_vec(),
             });
+            progress(t);
         },
     )?;
     Ok(CableRun { samples, stats })

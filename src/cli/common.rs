@@ -1,7 +1,7 @@
 //! What the subcommands share: the common flags, value parsers, the tracker and sensor
 //! choices, writing output whole to a file or to standard output, and the exit-code policy.
 
-use std::io::Write;
+use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -12,6 +12,7 @@ use clap::{Args, ValueEnum};
 use towed_tma::engagement::registry;
 use towed_tma::scenario::Scenario;
 use towed_tma::sensor::SensorModel;
+use towed_tma::limits::{self, Estimate};
 use towed_tma::{Error, csvio};
 
 /// `--scenario FILE`: the scenario every simulating subcommand reads.
@@ -165,5 +166,103 @@ pub fn exit_code(result: anyhow::Result<()>) -> ExitCode {
                 .any(|c| c.downcast_ref::<Error>().is_some_and(Error::is_input));
             ExitCode::from(if input { 2 } else { 1 })
         }
+    }
+}
+
+/// `--allow-large`: run a job whose estimated work is beyond its limit
+/// ([`towed_tma::limits`]).
+#[derive(Args, Debug, Clone, Copy)]
+pub struct LargeArg {
+    /// Run even when the estimated work (cable link-steps, output values, filter updates,
+    /// particles) is beyond its limit; without it such a job is refused at once, with the
+    /// estimate, the limit and the likely unit slip.
+    #[arg(long)]
+    pub allow_large: bool,
+}
+
+impl LargeArg {
+    /// Checks the estimates: refuses (exit 2) the first beyond its limit without
+    /// --allow-large; with it, says on standard error which are beyond and returns true (the
+    /// caller then shows progress whatever standard error is).
+    pub fn check(&self, command: &str, estimates: &[Estimate]) -> towed_tma::Result<bool> {
+        let over = limits::check(estimates, self.allow_large)?;
+        for e in &over {
+            eprintln!(
+                "{command}: {} is beyond the limit; running it anyway ({})",
+                e.describe(),
+                limits::ALLOW_FLAG
+            );
+        }
+        Ok(!over.is_empty())
+    }
+}
+
+/// Progress of a long command on standard error: the bar when standard error is a terminal
+/// (hidden with `quiet`), else, for a job allowed past its limit (`large`), a plain line
+/// at the start and then at most every ten seconds, for logs.
+pub struct Progress {
+    bar: indicatif::ProgressBar,
+    plain: Option<PlainProgress>,
+}
+
+/// The plain-line form of [`Progress`].
+struct PlainProgress {
+    command: String,
+    unit: String,
+    len: u64,
+    last: std::sync::Mutex<Option<std::time::Instant>>,
+    start: std::time::Instant,
+}
+
+impl Progress {
+    /// Progress over `len` `unit`s (e.g. "runs") of `command`.
+    pub fn new(command: &str, quiet: bool, large: bool, len: u64, unit: &str) -> Progress {
+        let terminal = std::io::stderr().is_terminal();
+        let bar = if quiet || !terminal {
+            indicatif::ProgressBar::hidden()
+        } else {
+            let b = indicatif::ProgressBar::new(len);
+            b.set_style(
+                indicatif::ProgressStyle::with_template(&format!(
+                    "{{bar:40}} {{pos}}/{{len}} {unit}, {{elapsed}} elapsed, {{eta}} left"
+                ))
+                .expect("valid template"),
+            );
+            b
+        };
+        let plain = (large && (quiet || !terminal)).then(|| PlainProgress {
+            command: command.to_string(),
+            unit: unit.to_string(),
+            len,
+            last: std::sync::Mutex::new(None),
+            start: std::time::Instant::now(),
+        });
+        let p = Progress { bar, plain };
+        p.set(0);
+        p
+    }
+
+    /// Sets the position.
+    pub fn set(&self, pos: u64) {
+        self.bar.set_position(pos);
+        if let Some(pl) = &self.plain {
+            let now = std::time::Instant::now();
+            let mut last = pl.last.lock().unwrap_or_else(|e| e.into_inner());
+            if last.is_none_or(|l| now.duration_since(l).as_secs() >= 10) {
+                *last = Some(now);
+                eprintln!(
+                    "{}: progress {pos}/{} {}, {:.0} s elapsed",
+                    pl.command,
+                    pl.len,
+                    pl.unit,
+                    now.duration_since(pl.start).as_secs_f64()
+                );
+            }
+        }
+    }
+
+    /// Clears the bar.
+    pub fn finish(&self) {
+        self.bar.finish_and_clear();
     }
 }

@@ -1,7 +1,6 @@
 //! `towed-tma mc`: a Monte Carlo study, its table on standard output and its files in a
 //! directory.
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use clap::Args;
@@ -9,7 +8,7 @@ use clap::Args;
 use towed_tma::engagement::{Engagement, registry};
 use towed_tma::montecarlo::{self, StudyReport, StudySpec};
 
-use super::common::{ScenarioArg, bad_flag, note_wrote, tracker_list_help};
+use super::common::{LargeArg, Progress, ScenarioArg, bad_flag, note_wrote, tracker_list_help};
 
 /// The flags of `mc`.
 #[derive(Args, Debug)]
@@ -39,6 +38,8 @@ pub struct McArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    #[command(flatten)]
+    large: LargeArg,
     /// Closed loop: also run every pair with its tracker planning the manoeuvre at the
     /// scenario's [planner] decision time from its own estimate, and the ship flying the plan
     /// (extra rows marked `planned` in the table and the CSVs' `plan` column).
@@ -58,22 +59,6 @@ fn parse_shard(s: &str) -> towed_tma::Result<(u64, u64)> {
     let i: u64 = i.trim().parse().map_err(|_| bad())?;
     let k: u64 = k.trim().parse().map_err(|_| bad())?;
     Ok((i, k))
-}
-
-/// The progress bar over `n` runs, hidden with --quiet or when standard error is not a
-/// terminal.
-fn progress_bar(quiet: bool, n: u64) -> indicatif::ProgressBar {
-    if quiet || !std::io::stderr().is_terminal() {
-        return indicatif::ProgressBar::hidden();
-    }
-    let b = indicatif::ProgressBar::new(n);
-    b.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{bar:40} {pos}/{len} runs, {elapsed} elapsed, {eta} left",
-        )
-        .expect("valid template"),
-    );
-    b
 }
 
 /// Writes a study's files into `out`, prints its table and notes the directory: the end of
@@ -103,8 +88,6 @@ pub fn run(a: &McArgs) -> anyhow::Result<()> {
         None => 0..a.runs,
     };
     let sc = a.scenario.load()?;
-    let engagement = Engagement::from_scenario(&sc)?;
-    montecarlo::prepare_out_dir(&a.out)?;
     let spec = StudySpec {
         seed: a.seed,
         runs: runs.clone(),
@@ -112,20 +95,23 @@ pub fn run(a: &McArgs) -> anyhow::Result<()> {
         sensors,
         plan: a.plan,
     };
+    let large = a.large.check("mc", &spec.work(&sc))?;
+    let engagement = Engagement::from_scenario(&sc)?;
+    montecarlo::prepare_out_dir(&a.out)?;
     let closed = if a.plan {
         Some(montecarlo::ClosedLoop::new(&sc)?)
     } else {
         None
     };
-    let bar = progress_bar(a.quiet, runs.end - runs.start);
+    let bar = Progress::new("mc", a.quiet, large, runs.end - runs.start, "runs");
     let accum = montecarlo::run_study_closed(
         &engagement,
         &spec,
         closed.as_ref(),
         a.threads.unwrap_or(0),
-        &|d| bar.set_position(d),
+        &|d| bar.set(d),
     )?;
-    bar.finish_and_clear();
+    bar.finish();
     let report = StudyReport::new(&engagement, &sc, &spec, accum)?;
     finish_study("mc", &a.out, &report)
 }

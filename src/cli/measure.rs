@@ -6,7 +6,7 @@ use clap::Args;
 use towed_tma::engagement::Engagement;
 use towed_tma::recorded;
 
-use super::common::{CsvOutArg, ScenarioArg};
+use super::common::{CsvOutArg, LargeArg, ScenarioArg};
 
 /// The flags of `measure`.
 #[derive(Args, Debug)]
@@ -24,11 +24,14 @@ pub struct MeasureArgs {
     with_sensor: bool,
     #[command(flatten)]
     out: CsvOutArg,
+    #[command(flatten)]
+    large: LargeArg,
 }
 
 /// Runs `measure`: draws run `--run` of seed `--seed` and writes its CSV to --out.
 pub fn run(a: &MeasureArgs) -> anyhow::Result<()> {
     let sc = a.scenario.load()?;
+    a.large.check("measure", &sc.engagement_work())?;
     let e = Engagement::from_scenario(&sc)?;
     let draw = e.draw_run(a.seed, a.run)?;
     a.out

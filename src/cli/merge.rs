@@ -6,6 +6,7 @@ use clap::Args;
 
 use towed_tma::montecarlo;
 
+use super::common::LargeArg;
 use super::mc::finish_study;
 
 /// The flags of `merge`.
@@ -17,10 +18,16 @@ pub struct MergeArgs {
     /// Output directory.
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
+    #[command(flatten)]
+    large: LargeArg,
 }
 
 /// Runs `merge`: the merged study's files into --out and its table on standard output.
 pub fn run(a: &MergeArgs) -> anyhow::Result<()> {
+    for d in &a.dirs {
+        let (f, _) = montecarlo::read_study(d)?;
+        a.large.check("merge", &f.scenario.engagement_work())?;
+    }
     let (report, _) = montecarlo::merge_dirs(&a.dirs)?;
     finish_study("merge", &a.out, &report)
 }

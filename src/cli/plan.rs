@@ -5,12 +5,12 @@ use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 
-use towed_tma::engagement::Engagement;
+use towed_tma::engagement::{Engagement, registry};
 use towed_tma::planner::{Criterion, Decision, Estimate, Outcome, Planner};
 use towed_tma::ship::TurnDirection;
 use towed_tma::{csvio, units};
 
-use super::common::{ModelArg, ScenarioArg, nonneg_f64, positive_f64, tracker_name};
+use super::common::{LargeArg, ModelArg, ScenarioArg, nonneg_f64, positive_f64, tracker_name};
 
 /// The flags of `plan`; the ones with no default replace the scenario's `[planner]` values.
 #[derive(Args, Debug)]
@@ -44,6 +44,8 @@ pub struct PlanArgs {
     /// Write the scenario with the chosen plan as its ship schedule ([[ship.legs]]) here.
     #[arg(long, value_name = "FILE")]
     write_scenario: Option<PathBuf>,
+    #[command(flatten)]
+    large: LargeArg,
 }
 
 /// `--criterion`.
@@ -82,6 +84,10 @@ pub fn run(a: &PlanArgs) -> anyhow::Result<()> {
         sc.source.name
     );
     sc.validate()?;
+    let samples = sc.sensor.as_ref().map_or(0.0, |s| s.samples as f64);
+    let mut work = sc.engagement_work();
+    work.extend(registry::tracker_work(&sc, &[&a.filter], samples));
+    a.large.check("plan", &work)?;
     let sensor = a.sensor.model();
     let planner = Planner::from_scenario(&sc)?;
     let e = Engagement::from_scenario(&sc)?;

@@ -10,7 +10,7 @@ use towed_tma::sensor::{self, SensorModel};
 use towed_tma::tracking::Tracker;
 
 use super::common::{
-    ScenarioArg, bad_flag, nonneg_f64, note_wrote, positive_f64, tracker_list_help,
+    LargeArg, ScenarioArg, bad_flag, nonneg_f64, note_wrote, positive_f64, tracker_list_help,
 };
 
 /// The pictures `plot` draws.
@@ -54,6 +54,8 @@ pub struct PlotEngagementArgs {
     /// The sensor-position model(s) those filters are told (ship, wake, cable; default cable).
     #[arg(long, value_name = "S")]
     sensor: Option<String>,
+    #[command(flatten)]
+    large: LargeArg,
 }
 
 /// The flags of `plot study`.
@@ -99,6 +101,16 @@ fn engagement(a: &PlotEngagementArgs) -> anyhow::Result<()> {
     if filters.is_none() && sensors.is_some() {
         return Err(bad_flag("--sensor", "needs --filter").into());
     }
+    let mut work = sc.engagement_work();
+    let mut sim = sc.clone();
+    sim.simulation.every_s = sim.simulation.every_s.min(opts.snapshot_every_s);
+    work.extend(sim.simulate_work(true, true));
+    if let Some(f) = &filters {
+        let samples = sc.sensor.as_ref().map_or(0.0, |s| s.samples as f64);
+        let n = sensors.as_ref().map_or(1, Vec::len) as f64;
+        work.extend(registry::tracker_work(&sc, f, samples * n));
+    }
+    a.large.check("plot engagement", &work)?;
     let mut e = plot::Engagement::from_scenario(&sc, &opts)?;
     if let Some(filters) = filters {
         let sensors = sensors.unwrap_or(vec![SensorModel::Cable]);

@@ -6,7 +6,7 @@ use towed_tma::cable::{self, DragLaw, TowModel};
 use towed_tma::report;
 use towed_tma::scenario::{MethodName, Scenario};
 
-use super::common::{CsvOutArg, ScenarioArg, nonneg_f64, positive_f64};
+use super::common::{CsvOutArg, LargeArg, Progress, ScenarioArg, nonneg_f64, positive_f64};
 
 /// The flags of `simulate`; the ones with no default replace the scenario's value.
 #[derive(Args, Debug)]
@@ -49,6 +49,8 @@ pub struct SimulateArgs {
     /// Add every node's position (node_K_x_m, node_K_y_m).
     #[arg(long)]
     nodes: bool,
+    #[command(flatten)]
+    large: LargeArg,
 }
 
 /// `--drag`.
@@ -133,20 +135,28 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<()> {
     let mut sc = a.scenario.load()?;
     a.apply(&mut sc);
     sc.validate()?;
-    let model = sc.chain_model();
-    let ship = sc.trajectory()?;
-    let times = sc.output_times();
     let kind = match a.model {
         ModelArg::Cable => TowModel::Cable,
         ModelArg::Wake => TowModel::Wake,
     };
-    let track = cable::array_track(
+    let large = a.large.check(
+        "simulate",
+        &sc.simulate_work(matches!(kind, TowModel::Cable), a.nodes),
+    )?;
+    let span = sc.simulation.duration_s;
+    let bar = Progress::new("simulate", false, large, span.ceil() as u64, "simulated s");
+    let model = sc.chain_model();
+    let ship = sc.trajectory()?;
+    let times = sc.try_output_times()?;
+    let track = cable::array_track_with_progress(
         &model,
         ship.as_ref(),
         &times,
         kind,
         &sc.integrator_settings(),
+        &|t| bar.set(t as u64),
     )?;
+    bar.finish();
     let csv = report::simulate_csv(&track, a.nodes);
     a.out.write(&csv)?;
     let links: Vec<String> = model

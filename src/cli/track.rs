@@ -9,7 +9,7 @@ use towed_tma::recorded::{self, PriorPins, RecordedBearings, SensorChoice};
 use towed_tma::scenario::Scenario;
 use towed_tma::sensor::SensorModel;
 
-use super::common::{CsvOutArg, ScenarioArg, SensorArg, positive_f64, tracker_name};
+use super::common::{CsvOutArg, LargeArg, ScenarioArg, SensorArg, positive_f64, tracker_name};
 
 /// The flags of `track`.
 #[derive(Args, Debug)]
@@ -33,6 +33,8 @@ pub struct TrackArgs {
     prior_speed_kn: Option<f64>,
     #[command(flatten)]
     out: CsvOutArg,
+    #[command(flatten)]
+    large: LargeArg,
 }
 
 /// Runs `track`: reads --bearings, runs the filter and writes the estimates to --out.
@@ -49,6 +51,10 @@ pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
         range_m: a.prior_range_m,
         speed_kn: a.prior_speed_kn,
     };
+    a.large.check(
+        "track",
+        &registry::tracker_work(&sc, &[&a.filter], input.t.len() as f64),
+    )?;
     let tracker = registry::builtin_tracker(&a.filter, &sc)?;
     let t = recorded::track_recorded(&sc, &input, tracker.as_ref(), sensor, pins)?;
     a.out.write(&recorded::track_csv(&t))?;

@@ -20,6 +20,7 @@
 use std::sync::Arc;
 
 use crate::error::{Error, Result};
+use crate::limits::{self, Estimate};
 use crate::scenario::{Scenario, SigmaPointsSpec};
 use crate::tracking::{
     BankConfig, BatchMap, Ekf, GaussianTracker, GsCkf, GsCkfConfig, MapConfig, MpEkf, MpEkfConfig,
@@ -327,4 +328,45 @@ mod tests {
         assert!(e.to_string().contains("'ukf' is listed twice"), "{e}");
         assert!(builtin_tracker("xkf", &Scenario::paper()).is_err());
     }
+}
+
+/// The work estimates of running the built-in trackers `filters` with the scenario's
+/// settings ([`crate::limits`]): for the particle filter, its particles (memory) and its
+/// particle updates over `updates` filter updates (runs x samples x sensor models of a
+/// study, or the bearings of one track). Other trackers have fixed, small sizes.
+pub fn tracker_work<S: AsRef<str>>(sc: &Scenario, filters: &[S], updates: f64) -> Vec<Estimate> {
+    if !filters.iter().any(|f| f.as_ref() == "pf") {
+        return Vec::new();
+    }
+    let n = pf_config(sc).particles as f64;
+    let slip = format!(
+        "[tracker.pf] particles = {}: a few digits too many? the default is {}",
+        limits::num(n),
+        PfConfig::default().particles
+    );
+    vec![
+        Estimate {
+            what: format!("{}: particle filter", sc.source.name),
+            unit: "particles",
+            value: n,
+            limit: limits::PARTICLES,
+            how: format!(
+                "[tracker.pf] particles, about {} bytes of memory per worker thread",
+                limits::num(n * 128.0)
+            ),
+            slip: slip.clone(),
+        },
+        Estimate {
+            what: format!("{}: particle filter", sc.source.name),
+            unit: "particle updates",
+            value: n * updates,
+            limit: limits::PARTICLE_UPDATES,
+            how: format!(
+                "{} particles x {} filter updates",
+                limits::num(n),
+                limits::num(updates)
+            ),
+            slip,
+        },
+    ]
 }

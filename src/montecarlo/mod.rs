@@ -26,6 +26,7 @@
 
 pub mod accum;
 mod output;
+mod work;
 
 use std::ops::Range;
 use std::sync::atomic::{AtomicU64, Ordering};

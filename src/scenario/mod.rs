@@ -99,6 +99,7 @@ use crate::error::{Error, Result};
 
 pub mod cable;
 pub mod integrator;
+pub mod limits;
 pub mod planner;
 pub mod sensor;
 pub mod ship;
@@ -113,7 +114,7 @@ pub use integrator::{IntegratorSpec, MethodName};
 pub use planner::{Criterion, PlannerSpec, convex_polygon_orientation};
 pub use sensor::{SensorMount, SensorSpec};
 pub use ship::{Leg, LegSpec, ResolvedLeg, ShipSpec, TurnDirection, resolve_legs};
-pub use simulation::{SimulationSpec, regular_times};
+pub use simulation::{SimulationSpec, regular_times, try_regular_times};
 pub use target::TargetSpec;
 pub use tracker::{PriorMeans, SigmaPointsSpec, TrackerCableSpec, TrackerSpec, UkfSpec};
 pub use trackers::{BankSpec, GsCkfSpec, MapSpec, MpEkfSpec, PfSpec};

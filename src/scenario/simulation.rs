@@ -38,6 +38,14 @@ impl Scenario {
         let m = &self.simulation;
         regular_times(m.duration_s, m.every_s)
     }
+
+    /// [`Scenario::output_times`] as a typed error ([`crate::Error::OutOfMemory`]) when
+    /// memory for them cannot be reserved (a span allowed past its limit), rather than the
+    /// allocator's abort.
+    pub fn try_output_times(&self) -> Result<Vec<f64>> {
+        let m = &self.simulation;
+        try_regular_times(m.duration_s, m.every_s)
+    }
 }
 
 /// Times `0, every, 2 every, ...` up to and including `duration`.
@@ -50,4 +58,27 @@ pub fn regular_times(duration: f64, every: f64) -> Vec<f64> {
         t.push(duration);
     }
     t
+}
+
+/// [`regular_times`], the same values, with its memory reserved first: a typed error
+/// ([`crate::Error::OutOfMemory`]) when it cannot be, or when `duration / every` is not a
+/// representable count.
+pub fn try_regular_times(duration: f64, every: f64) -> Result<Vec<f64>> {
+    let count = (duration / every + 1e-9).floor() + 2.0;
+    if !(count < usize::MAX as f64 / 16.0) {
+        return Err(crate::error::Error::OutOfMemory {
+            what: "output times".to_string(),
+            count,
+            bytes: count * 8.0,
+        });
+    }
+    let n = (duration / every + 1e-9).floor() as usize;
+    let mut t = crate::limits::try_vec(n + 2, "output times")?;
+    t.extend((0..=n).map(|i| i as f64 * every));
+    if t.last()
+        .is_some_and(|&l| duration - l > 1e-9 * duration.max(1.0))
+    {
+        t.push(duration);
+    }
+    Ok(t)
 }

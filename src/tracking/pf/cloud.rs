@@ -146,15 +146,27 @@ impl ParticleCloud {
         rng: &mut R,
     ) -> Result<Self> {
         let chol = super::super::state::cholesky(state.cov, "particle filter: prior covariance")?;
+        // Fallible: a particle count allowed past its limit is a typed error when the
+        // memory is not there, never the allocator's abort.
+        let filled = |len: usize, v: f64| -> Result<Vec<f64>> {
+            let mut b = crate::limits::try_vec(len, "particle filter: particles")?;
+            b.resize(len, v);
+            Ok(b)
+        };
         let mut c = ParticleCloud {
-            x: vec![0.0; n],
-            y: vec![0.0; n],
-            vx: vec![0.0; n],
-            vy: vec![0.0; n],
-            logw: vec![-(n as f64).ln(); n],
-            w: vec![1.0 / n as f64; n],
-            noise: vec![0.0; 4 * n],
-            scratch: [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]],
+            x: filled(n, 0.0)?,
+            y: filled(n, 0.0)?,
+            vx: filled(n, 0.0)?,
+            vy: filled(n, 0.0)?,
+            logw: filled(n, -(n as f64).ln())?,
+            w: filled(n, 1.0 / n as f64)?,
+            noise: filled(n.saturating_mul(4), 0.0)?,
+            scratch: [
+                filled(n, 0.0)?,
+                filled(n, 0.0)?,
+                filled(n, 0.0)?,
+                filled(n, 0.0)?,
+            ],
             ess: n as f64,
             pending: None,
         };

@@ -7,7 +7,7 @@ use nalgebra::Vector2;
 use super::{Engagement, EngagementOptions, Estimate, EstimateSeries, Snapshot, TimeWindow, Track};
 use crate::cable::{self, TowModel};
 use crate::error::Result;
-use crate::scenario::{Scenario, regular_times};
+use crate::scenario::{Scenario, try_regular_times};
 use crate::ship::{ShipState, Trajectory};
 use crate::units;
 
@@ -58,8 +58,8 @@ impl Engagement {
             .sample_every_s
             .unwrap_or(sc.simulation.every_s)
             .min(opts.snapshot_every_s);
-        let snap_times = regular_times(duration, opts.snapshot_every_s);
-        let mut times = regular_times(duration, every);
+        let snap_times = try_regular_times(duration, opts.snapshot_every_s)?;
+        let mut times = try_regular_times(duration, every)?;
         times.extend_from_slice(&snap_times);
         times.sort_by(f64::total_cmp);
         times.dedup_by(|a, b| (*a - *b).abs() <= 1e-6);
