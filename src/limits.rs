@@ -138,7 +138,12 @@ mod tests {
         let e = check(&[est(11.0)], false).unwrap_err();
         assert!(e.is_input());
         let m = e.to_string();
-        for needle in ["1.100e1 link-steps", "limit of 1e1", "slip", "--allow-large"] {
+        for needle in [
+            "1.100e1 link-steps",
+            "limit of 1e1",
+            "slip",
+            "--allow-large",
+        ] {
             assert!(m.contains(needle), "{m}");
         }
         assert_eq!(check(&[est(11.0)], true).unwrap().len(), 1);

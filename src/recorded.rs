@@ -17,6 +17,9 @@ use crate::ship::{NavTrack, Trajectory};
 use crate::tracking::{BearingModel, RunStream, TrackContext, TrackPoint, Tracker};
 use crate::units;
 
+/// The largest position coordinate a recorded file may hold, m.
+pub const MAX_POSITION_M: f64 = 1e8;
+
 /// A recorded bearing sequence.
 #[derive(Debug, Clone)]
 pub struct RecordedBearings {
@@ -54,6 +57,13 @@ impl RecordedBearings {
         }
         t.check_increasing("t_s")?;
         t.check_range("bearing_deg", -360.0, 360.0, "degrees")?;
+        // Positions beyond 1e8 m (a quarter of the way to the Moon) are not metres; the
+        // ranges computed from them would overflow.
+        for c in ["ship_x_m", "ship_y_m", "sensor_x_m", "sensor_y_m"] {
+            if t.has(c) {
+                t.check_range(c, -MAX_POSITION_M, MAX_POSITION_M, "m")?;
+            }
+        }
         let pair = |a: &str, b: &str| {
             t.has(a).then(|| {
                 (0..t.rows())

@@ -71,7 +71,10 @@ fn run(dir: &Path, args: &[&str], limit: Duration) -> (i32, String, Duration) {
 fn assert_refused(dir: &Path, args: &[&str], needles: &[&str]) {
     let (code, err, dt) = run(dir, args, Duration::from_secs(10));
     assert_eq!(code, 2, "{args:?}: {err}");
-    for n in needles.iter().chain(&["--allow-large", "beyond the limit of"]) {
+    for n in needles
+        .iter()
+        .chain(&["--allow-large", "beyond the limit of"])
+    {
         assert!(err.contains(n), "{args:?}: no {n:?} in {err}");
     }
     assert!(dt < Duration::from_secs(5), "not at once: {dt:?}");
@@ -80,18 +83,35 @@ fn assert_refused(dir: &Path, args: &[&str], needles: &[&str]) {
 #[test]
 fn a_duration_of_1e11_s_is_refused_and_with_the_flag_starts() {
     let d = tempfile::tempdir().unwrap();
-    let sc = scenario(d.path(), "dur.toml", "duration_s = 1800.0", "duration_s = 99999999999");
+    let sc = scenario(
+        d.path(),
+        "dur.toml",
+        "duration_s = 1800.0",
+        "duration_s = 99999999999",
+    );
     assert_refused(
         d.path(),
         &["simulate", "--scenario", &sc, "--out", "o.csv"],
-        &["1.000e10 rows", "duration_s", "milliseconds", "limit of 1e8"],
+        &[
+            "1.000e10 rows",
+            "duration_s",
+            "milliseconds",
+            "limit of 1e8",
+        ],
     );
     assert_refused(
         d.path(),
         &["simulate", "--duration", "1e11", "--out", "o.csv"],
         &["--duration", "milliseconds"],
     );
-    let args = ["simulate", "--scenario", &sc, "--out", "o.csv", "--allow-large"];
+    let args = [
+        "simulate",
+        "--scenario",
+        &sc,
+        "--out",
+        "o.csv",
+        "--allow-large",
+    ];
     let (code, err, _) = run(d.path(), &args, Duration::from_secs(60));
     assert!(err.contains("running it anyway (--allow-large)"), "{err}");
     assert!(err.contains("simulate: progress 0/"), "{err}");
@@ -113,7 +133,14 @@ fn an_output_interval_of_1e_9_s_is_refused_and_with_the_flag_starts() {
     assert_refused(d.path(), &["simulate", "--every", "1e-9"], &["--every"]);
     let (code, err, _) = run(
         d.path(),
-        &["simulate", "--scenario", &sc, "--allow-large", "--out", "o.csv"],
+        &[
+            "simulate",
+            "--scenario",
+            &sc,
+            "--allow-large",
+            "--out",
+            "o.csv",
+        ],
         Duration::from_secs(60),
     );
     assert!(err.contains("simulate: progress 0/"), "{err}");
@@ -130,10 +157,20 @@ fn a_trillion_runs_are_refused_and_with_the_flag_start_and_show_progress() {
         &["mc", "--runs", "1000000000000", "--out", "m"],
         &["2.700e14 filter updates", "--runs", "limit of 1e10"],
     );
-    assert!(!d.path().join("m").exists(), "the refusal touched the output directory");
+    assert!(
+        !d.path().join("m").exists(),
+        "the refusal touched the output directory"
+    );
     // With the flag: the study starts; its first progress line is read, then it is stopped.
     let mut child = bin()
-        .args(["mc", "--runs", "1000000000000", "--out", "m", "--allow-large"])
+        .args([
+            "mc",
+            "--runs",
+            "1000000000000",
+            "--out",
+            "m",
+            "--allow-large",
+        ])
         .args(["--threads", "1"])
         .current_dir(d.path())
         .stdout(Stdio::null())
@@ -153,7 +190,8 @@ fn a_trillion_runs_are_refused_and_with_the_flag_start_and_show_progress() {
     child.kill().unwrap();
     child.wait().unwrap();
     assert!(
-        seen.iter().any(|l| l.contains("running it anyway")) && seen.iter().any(|l| l.starts_with("mc: progress")),
+        seen.iter().any(|l| l.contains("running it anyway"))
+            && seen.iter().any(|l| l.starts_with("mc: progress")),
         "{seen:?}"
     );
 }
@@ -161,15 +199,42 @@ fn a_trillion_runs_are_refused_and_with_the_flag_start_and_show_progress() {
 #[test]
 fn a_billion_particles_are_refused_and_with_the_flag_start() {
     let d = tempfile::tempdir().unwrap();
-    let sc = scenario(d.path(), "pf.toml", "", "[tracker.pf]\nparticles = 1000000000");
-    let mc = ["mc", "--scenario", &sc, "--filters", "pf", "--runs", "1", "--out", "m"];
+    let sc = scenario(
+        d.path(),
+        "pf.toml",
+        "",
+        "[tracker.pf]\nparticles = 1000000000",
+    );
+    let mc = [
+        "mc",
+        "--scenario",
+        &sc,
+        "--filters",
+        "pf",
+        "--runs",
+        "1",
+        "--out",
+        "m",
+    ];
     assert_refused(
         d.path(),
         &mc,
-        &["1.000e9 particles", "[tracker.pf] particles", "limit of 1e7"],
+        &[
+            "1.000e9 particles",
+            "[tracker.pf] particles",
+            "limit of 1e7",
+        ],
     );
     std::fs::write(d.path().join("b.csv"), "t_s,bearing_deg\n0,10\n60,11\n").unwrap();
-    let track = ["track", "--scenario", &sc, "--bearings", "b.csv", "--filter", "pf"];
+    let track = [
+        "track",
+        "--scenario",
+        &sc,
+        "--bearings",
+        "b.csv",
+        "--filter",
+        "pf",
+    ];
     assert_refused(d.path(), &track, &["particles"]);
     // With the flag it starts; the particles cannot be held in the 4 GB the test allows, so
     // the filter fails with a typed error, which the study counts as a lost track.
@@ -180,7 +245,13 @@ fn a_billion_particles_are_refused_and_with_the_flag_start() {
     assert_eq!(code, 0, "{err}");
     let summary = std::fs::read_to_string(d.path().join("m/summary.csv")).unwrap();
     // Every row: 1 run, 1 lost, and it is the failed one (runs_failed = 1).
-    assert!(summary.lines().skip(1).all(|l| l.contains(",1,1,100,") && l.contains(",1,fixed,")), "{summary}");
+    assert!(
+        summary
+            .lines()
+            .skip(1)
+            .all(|l| l.contains(",1,1,100,") && l.contains(",1,fixed,")),
+        "{summary}"
+    );
 }
 
 #[test]
@@ -189,7 +260,9 @@ fn the_shipped_scenarios_are_far_within_every_limit() {
     use towed_tma::montecarlo::StudySpec;
     use towed_tma::scenario::Scenario;
     use towed_tma::sensor::SensorModel;
-    let names = ["ekf", "ukf", "ckf", "rpekf", "rpukf", "gsckf", "mpekf", "pf", "map"];
+    let names = [
+        "ekf", "ukf", "ckf", "rpekf", "rpukf", "gsckf", "mpekf", "pf", "map",
+    ];
     let mut scenarios = vec![Scenario::paper()];
     for f in std::fs::read_dir("scenarios").unwrap() {
         scenarios.push(Scenario::from_path(&f.unwrap().path()).unwrap());

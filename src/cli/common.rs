@@ -10,9 +10,9 @@ use clap::builder::{PossibleValue, PossibleValuesParser};
 use clap::{Args, ValueEnum};
 
 use towed_tma::engagement::registry;
+use towed_tma::limits::{self, Estimate};
 use towed_tma::scenario::Scenario;
 use towed_tma::sensor::SensorModel;
-use towed_tma::limits::{self, Estimate};
 use towed_tma::{Error, csvio};
 
 /// `--scenario FILE`: the scenario every simulating subcommand reads.

@@ -51,10 +51,9 @@ pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
         range_m: a.prior_range_m,
         speed_kn: a.prior_speed_kn,
     };
-    a.large.check(
-        "track",
-        &registry::tracker_work(&sc, &[&a.filter], input.t.len() as f64),
-    )?;
+    let mut work = registry::tracker_work(&sc, &[&a.filter], input.t.len() as f64);
+    work.extend(sc.recorded_work(&input.t));
+    a.large.check("track", &work)?;
     let tracker = registry::builtin_tracker(&a.filter, &sc)?;
     let t = recorded::track_recorded(&sc, &input, tracker.as_ref(), sensor, pins)?;
     a.out.write(&recorded::track_csv(&t))?;

@@ -40,11 +40,20 @@ impl Scenario {
 
     /// The cable integration over `span_s` seconds with `outputs` output times and `links`
     /// links; `span_key` names what set the span (for the slip).
-    fn integration_estimate(&self, span_s: f64, outputs: f64, links: f64, span_key: &str) -> Estimate {
+    fn integration_estimate(
+        &self,
+        span_s: f64,
+        outputs: f64,
+        links: f64,
+        span_key: &str,
+    ) -> Estimate {
         let (step, step_key) = self.step_bound();
         let steps = span_s / step + outputs;
         let slip = if step < 1e-3 {
-            format!("a step of {} s: is {step_key} in another unit than seconds?", num(step))
+            format!(
+                "a step of {} s: is {step_key} in another unit than seconds?",
+                num(step)
+            )
         } else if outputs > span_s / step {
             format!(
                 "{} output times: is the output interval in another unit than seconds?",
@@ -119,6 +128,21 @@ impl Scenario {
             ));
         }
         out
+    }
+
+    /// The cable integration of tracking recorded bearings at `times` (the truth chain and
+    /// the tracker's own cable model over their span): the `track` command's estimate.
+    pub fn recorded_work(&self, times: &[f64]) -> Vec<Estimate> {
+        let (first, last) = match (times.first(), times.last()) {
+            (Some(&a), Some(&b)) => (a.min(0.0), b),
+            _ => return Vec::new(),
+        };
+        vec![self.integration_estimate(
+            last - first,
+            times.len() as f64,
+            self.truth_links() + self.tracker_links(),
+            "the bearings file's t_s column",
+        )]
     }
 
     /// The estimates of building an engagement: the truth cable and the tracker's cable

@@ -10,6 +10,9 @@ use std::path::PathBuf;
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
+/// The largest ship speed a scenario may give, knots (100 m/s).
+pub const MAX_SHIP_SPEED_KN: f64 = 194.0;
+
 use super::{FieldError, Table};
 use crate::error::Result;
 use crate::units;
@@ -138,7 +141,20 @@ impl ShipSpec {
                 None => {
                     return Err(t.err("speed_kn", "missing: the ship's speed in knots (> 0)"));
                 }
-                Some(v) => t.positive("speed_kn", v, "knots")?,
+                Some(v) => {
+                    t.positive("speed_kn", v, "knots")?;
+                    // Beyond 100 m/s the cable integration behind the ship crawls through
+                    // steps of nanoseconds: a unit slip (m/s or km/h are not knots either).
+                    if v > MAX_SHIP_SPEED_KN {
+                        return Err(t.err(
+                            "speed_kn",
+                            format!(
+                                "must be at most {MAX_SHIP_SPEED_KN} knots (100 m/s) (got {v}): \
+                                 is it in knots?"
+                            ),
+                        ));
+                    }
+                }
             }
             match self.course_deg {
                 None => {

@@ -56,6 +56,11 @@ pub struct NavTrack {
     lambda: f64,
 }
 
+/// The largest speed two consecutive fixes may imply, m/s (about 194 kn): beyond it a
+/// recorded track is a unit slip or a corrupt fix, and the cable integration behind it would
+/// crawl through steps of nanoseconds.
+pub const MAX_FIX_SPEED_MPS: f64 = 100.0;
+
 impl NavTrack {
     /// Builds the track from fixes `(t_s, x_m, y_m)` with strictly increasing times.
     /// `position_sigma_m` is the standard deviation of the fixes (0: interpolate them).
@@ -79,6 +84,20 @@ impl NavTrack {
                     format!(
                         "times must increase strictly (t = {} s follows t = {} s)",
                         w[1].0, w[0].0
+                    ),
+                ));
+            }
+        }
+        for (i, w) in fixes.windows(2).enumerate() {
+            let v = (w[1].1 - w[0].1).hypot(w[1].2 - w[0].2) / (w[1].0 - w[0].0);
+            if !(v <= MAX_FIX_SPEED_MPS) {
+                return Err(FieldError::new(
+                    format!("rows[{}]", i + 1),
+                    format!(
+                        "the fixes at t = {} s and t = {} s imply a speed of {v:.3e} m/s, beyond \
+                         {MAX_FIX_SPEED_MPS} m/s (about 194 kn): are the positions in metres and \
+                         the times in seconds?",
+                        w[0].0, w[1].0
                     ),
                 ));
             }
