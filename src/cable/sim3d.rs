@@ -129,7 +129,9 @@ pub enum Start3 {
 pub struct Sample3 {
     /// Ship state.
     pub ship: ShipState,
-    /// Coordinates `[psi; phi]` (radians, length 2N).
+    /// Coordinates `[psi; phi]` (radians, length 2N): `psi_k` the link's yaw going aft,
+    /// mathematical (counter-clockwise from east seen from above), `phi_k` its pitch below the
+    /// horizontal (module docs of `cable::chain3d`).
     pub q: Vec<f64>,
     /// Rates `[psidot; phidot]` (rad/s, length 2N).
     pub qdot: Vec<f64>,
@@ -300,6 +302,36 @@ impl ArrayTrack3 {
                 })
                 .collect(),
             stats: Some(self.stats),
+        }
+    }
+}
+
+impl ArrayTrack3 {
+    /// A planar track lifted to 3-D: every z 0, every pitch 0, the given tow tensions (N),
+    /// and the planar track's integrator counters (zero when it has none).
+    pub fn from_planar(track: &super::ArrayTrack, tow_tension_n: &[f64]) -> ArrayTrack3 {
+        let lift = |p: &nalgebra::Vector2<f64>| Vector3::new(p.x, p.y, 0.0);
+        ArrayTrack3 {
+            times: track.times.clone(),
+            ship: track.ship.clone(),
+            nodes: track
+                .nodes
+                .iter()
+                .map(|n| n.iter().map(lift).collect())
+                .collect(),
+            poses: track
+                .poses
+                .iter()
+                .map(|p| ArrayPose3 {
+                    cg: lift(&p.cg),
+                    head: lift(&p.head),
+                    tail: lift(&p.tail),
+                    heading: p.heading,
+                    pitch: 0.0,
+                })
+                .collect(),
+            tow_tension_n: tow_tension_n.to_vec(),
+            stats: track.stats.unwrap_or_default(),
         }
     }
 }

@@ -10,7 +10,7 @@ use towed_tma::sensor::{self, SensorModel};
 use towed_tma::tracking::Tracker;
 
 use super::common::{
-    LargeArg, ScenarioArg, bad_flag, nonneg_f64, note_wrote, positive_f64, tracker_list_help,
+    LargeArg, ParticlesArg, ScenarioArg, nonneg_f64, note_wrote, positive_f64, tracker_list_help,
 };
 
 /// The pictures `plot` draws.
@@ -52,10 +52,13 @@ pub struct PlotEngagementArgs {
     ))]
     filter: Option<String>,
     /// The sensor-position model(s) those filters are told (ship, wake, cable; default cable).
+    /// Without --filter: the default filter, gsckf.
     #[arg(long, value_name = "S")]
     sensor: Option<String>,
     #[command(flatten)]
     large: LargeArg,
+    #[command(flatten)]
+    particles: ParticlesArg,
 }
 
 /// The flags of `plot study`.
@@ -82,7 +85,8 @@ pub fn run(c: &PlotCommand) -> anyhow::Result<()> {
 
 /// Draws the engagement, with one run's truth and estimates when --filter is given.
 fn engagement(a: &PlotEngagementArgs) -> anyhow::Result<()> {
-    let sc = a.scenario.load()?;
+    let mut sc = a.scenario.load()?;
+    super::common::warn_simulation_track_extension(&sc)?;
     let opts = plot::EngagementOptions {
         snapshot_every_s: a.snapshot_every,
         zoom_after_s: a.zoom_after,
@@ -98,9 +102,21 @@ fn engagement(a: &PlotEngagementArgs) -> anyhow::Result<()> {
         .as_deref()
         .map(|s| sensor::parse_models(s, "--sensor"))
         .transpose()?;
-    if filters.is_none() && sensors.is_some() {
-        return Err(bad_flag("--sensor", "needs --filter").into());
-    }
+    let filters = match (filters, &sensors) {
+        (None, Some(_)) => {
+            eprintln!(
+                "plot engagement: --sensor without --filter draws the default filter {}",
+                super::common::DEFAULT_FILTER
+            );
+            Some(vec![super::common::DEFAULT_FILTER.to_string()])
+        }
+        (f, _) => f,
+    };
+    a.particles.apply(
+        "plot engagement",
+        &mut sc,
+        filters.iter().flatten().map(String::as_str),
+    );
     let mut work = sc.engagement_work();
     let mut sim = sc.clone();
     sim.simulation.every_s = sim.simulation.every_s.min(opts.snapshot_every_s);

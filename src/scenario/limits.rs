@@ -32,7 +32,7 @@ impl Scenario {
     fn step_bound(&self) -> (f64, &'static str) {
         let g = &self.integrator;
         let (step, key) = match g.method {
-            MethodName::Rk4 => (g.dt_s, "[integrator] dt_s"),
+            Some(MethodName::Rk4) => (g.dt_s, "[integrator] dt_s"),
             _ => (g.max_step_s, "[integrator] max_step_s"),
         };
         (step.min(1.0), key)

@@ -93,6 +93,10 @@ fn default_direction() -> TurnDirection {
 
 /// The ship (tow point). Every key is optional (the defaults are those of `Default`), but
 /// without `track_file` the speed and course are required.
+///
+/// The whole table is optional too: a scenario without `[ship]` (or with an empty one) loads,
+/// for `track` on bearings that carry their own ship columns; a command that needs the
+/// scenario's ship then fails naming the missing table ([`ShipSpec::is_absent`]).
 #[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ShipSpec {
@@ -111,7 +115,41 @@ pub struct ShipSpec {
     pub track_file: Option<PathBuf>,
     /// Standard deviation of the recorded fixes, m (default 0: interpolate).
     pub track_sigma_m: f64,
+    /// Depth of the tow point below the surface, m (a 3-D key, >= 0; default
+    /// [`DEFAULT_TOW_DEPTH_M`]). Absent from the resolved file when not given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tow_depth_m: Option<f64>,
+    /// What to do when the recorded track (`track_file`) does not cover the times a command
+    /// needs (the simulation's `0 ..= simulation.duration_s`; for `track`, `0` to the last
+    /// bearing): `"refuse"` (default: an error saying what to add) or `"extend"` (straight
+    /// lines along the first and last fixes' velocities, with a warning on standard error
+    /// giving the extension's length). Only allowed with `track_file`.
+    #[serde(skip_serializing_if = "BeyondTrack::is_refuse")]
+    pub beyond_track: BeyondTrack,
 }
+
+/// `ship.beyond_track`: what a command does at times outside a recorded navigation track.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BeyondTrack {
+    /// Refuse with an error naming the track's span and the span needed (the default).
+    #[default]
+    Refuse,
+    /// Extend the track in straight lines (constant velocity of the first / last fix), and
+    /// say so on standard error.
+    Extend,
+}
+
+impl BeyondTrack {
+    /// Whether this is the default, [`BeyondTrack::Refuse`].
+    pub fn is_refuse(&self) -> bool {
+        *self == BeyondTrack::Refuse
+    }
+}
+
+/// Default tow-point depth of the 3-D chain, m: the MoorDyn reference runs' 5 m (a tow point
+/// at a ship's stern, a few metres below the waterline).
+pub const DEFAULT_TOW_DEPTH_M: f64 = 5.0;
 
 impl ShipSpec {
     /// The inputs of the closed-form schedule: start position (m), speed (m/s; NaN when
@@ -125,10 +163,22 @@ impl ShipSpec {
         )
     }
 
+    /// Whether the scenario gives no ship at all (no `[ship]` table, or an empty one): every
+    /// key at its default.
+    pub fn is_absent(&self) -> bool {
+        *self == ShipSpec::default()
+    }
+
     pub(super) fn validate(&self, t: &Table) -> Result<()> {
+        if self.is_absent() {
+            return Ok(());
+        }
         t.finite("x_m", self.x_m, "m")?;
         t.finite("y_m", self.y_m, "m")?;
         t.finite_nonneg("track_sigma_m", self.track_sigma_m, "m")?;
+        if let Some(d) = self.tow_depth_m {
+            t.finite_nonneg("tow_depth_m", d, "m below the surface")?;
+        }
         if self.track_file.is_some() {
             if !self.legs.is_empty() {
                 return Err(t.err(
@@ -137,6 +187,13 @@ impl ShipSpec {
                 ));
             }
         } else {
+            if !self.beyond_track.is_refuse() {
+                return Err(t.err(
+                    "beyond_track",
+                    "applies to a recorded track only (ship.track_file): a schedule of legs \
+                     is defined at every time",
+                ));
+            }
             match self.speed_kn {
                 None => {
                     return Err(t.err("speed_kn", "missing: the ship's speed in knots (> 0)"));
