@@ -155,6 +155,7 @@ fn simulate_and_steady(sc: &Scenario) -> std::result::Result<(), String> {
                     &sc.integrator_settings(),
                 );
                 if let Some(track) = typed(r)? {
+                    let track = cable::ArrayTrack3::from_planar(&track, &vec![0.0; times.len()]);
                     finite("simulate csv", &report::simulate_csv(&track, false))?;
                 }
             }
