@@ -5,12 +5,14 @@ use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 
-use towed_tma::engagement::Engagement;
+use towed_tma::engagement::{Engagement, registry};
 use towed_tma::planner::{Criterion, Decision, Estimate, Outcome, Planner};
 use towed_tma::ship::TurnDirection;
 use towed_tma::{csvio, units};
 
-use super::common::{ModelArg, ParticlesArg, ScenarioArg, nonneg_f64, positive_f64, tracker_name};
+use super::common::{
+    LargeArg, ModelArg, ParticlesArg, ScenarioArg, nonneg_f64, positive_f64, tracker_name,
+};
 
 /// The flags of `plan`; the ones with no default replace the scenario's `[planner]` values.
 #[derive(Args, Debug)]
@@ -44,6 +46,8 @@ pub struct PlanArgs {
     /// Write the scenario with the chosen plan as its ship schedule ([[ship.legs]]) here.
     #[arg(long, value_name = "FILE")]
     write_scenario: Option<PathBuf>,
+    #[command(flatten)]
+    large: LargeArg,
     #[command(flatten)]
     particles: ParticlesArg,
 }
@@ -86,6 +90,10 @@ pub fn run(a: &PlanArgs) -> anyhow::Result<()> {
     );
     sc.validate()?;
     super::common::warn_simulation_track_extension(&sc)?;
+    let samples = sc.sensor.as_ref().map_or(0.0, |s| s.samples as f64);
+    let mut work = sc.engagement_work();
+    work.extend(registry::tracker_work(&sc, &[&a.filter], samples));
+    a.large.check("plan", &work)?;
     let sensor = a.sensor.model();
     let planner = Planner::from_scenario(&sc)?;
     let e = Engagement::from_scenario(&sc)?;

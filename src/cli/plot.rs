@@ -10,7 +10,7 @@ use towed_tma::sensor::{self, SensorModel};
 use towed_tma::tracking::Tracker;
 
 use super::common::{
-    ParticlesArg, ScenarioArg, nonneg_f64, note_wrote, positive_f64, tracker_list_help,
+    LargeArg, ParticlesArg, ScenarioArg, nonneg_f64, note_wrote, positive_f64, tracker_list_help,
 };
 
 /// The pictures `plot` draws.
@@ -55,6 +55,8 @@ pub struct PlotEngagementArgs {
     /// Without --filter: the default filter, gsckf.
     #[arg(long, value_name = "S")]
     sensor: Option<String>,
+    #[command(flatten)]
+    large: LargeArg,
     #[command(flatten)]
     particles: ParticlesArg,
 }
@@ -115,6 +117,16 @@ fn engagement(a: &PlotEngagementArgs) -> anyhow::Result<()> {
         &mut sc,
         filters.iter().flatten().map(String::as_str),
     );
+    let mut work = sc.engagement_work();
+    let mut sim = sc.clone();
+    sim.simulation.every_s = sim.simulation.every_s.min(opts.snapshot_every_s);
+    work.extend(sim.simulate_work(true, true));
+    if let Some(f) = &filters {
+        let samples = sc.sensor.as_ref().map_or(0.0, |s| s.samples as f64);
+        let n = sensors.as_ref().map_or(1, Vec::len) as f64;
+        work.extend(registry::tracker_work(&sc, f, samples * n));
+    }
+    a.large.check("plot engagement", &work)?;
     let mut e = plot::Engagement::from_scenario(&sc, &opts)?;
     if let Some(filters) = filters {
         let sensors = sensors.unwrap_or(vec![SensorModel::Cable]);

@@ -6,7 +6,7 @@ use towed_tma::cable::{self, DragLaw, TowModel};
 use towed_tma::report;
 use towed_tma::scenario::{MethodName, Overrides};
 
-use super::common::{CsvOutArg, ScenarioArg, nonneg_f64, positive_f64};
+use super::common::{CsvOutArg, LargeArg, Progress, ScenarioArg, nonneg_f64, positive_f64};
 
 /// The flags of `simulate`; the ones with no default replace the scenario's value.
 #[derive(Args, Debug)]
@@ -54,6 +54,8 @@ pub struct SimulateArgs {
     /// weight, buoyancy and depth) or 2 (planar: every z and pitch is 0).
     #[arg(long, value_name = "D", value_parser = clap::value_parser!(u8).range(2..=3))]
     dimensions: Option<u8>,
+    #[command(flatten)]
+    large: LargeArg,
 }
 
 /// `--drag`.
@@ -119,15 +121,21 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<()> {
     let mut sc = a.scenario.load()?;
     a.overrides().apply(&mut sc);
     sc.validate()?;
-    super::common::warn_simulation_track_extension(&sc)?;
-    let cable_model = sc.cable_model()?;
-    let model = cable_model.planar();
-    let ship = sc.trajectory()?;
-    let times = sc.output_times();
     let kind = match a.model {
         ModelArg::Cable => TowModel::Cable,
         ModelArg::Wake => TowModel::Wake,
     };
+    let large = a.large.check(
+        "simulate",
+        &sc.simulate_work(matches!(kind, TowModel::Cable), a.nodes),
+    )?;
+    let span = sc.simulation.duration_s;
+    let bar = Progress::new("simulate", false, large, span.ceil() as u64, "simulated s");
+    super::common::warn_simulation_track_extension(&sc)?;
+    let cable_model = sc.cable_model()?;
+    let model = cable_model.planar();
+    let ship = sc.trajectory()?;
+    let times = sc.try_output_times()?;
     let settings = sc.integrator_settings();
     let track = match kind {
         TowModel::Cable => cable_model.track(ship.as_ref(), &times, &settings)?,
@@ -136,6 +144,7 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<()> {
             cable::ArrayTrack3::from_planar(&w, &vec![0.0; times.len()])
         }
     };
+    bar.finish();
     let csv = report::simulate_csv(&track, a.nodes);
     a.out.write(&csv)?;
     let links: Vec<String> = model

@@ -12,7 +12,7 @@ use towed_tma::sensor::SensorModel;
 use towed_tma::tracking::RunStream;
 
 use super::common::{
-    CsvOutArg, DEFAULT_FILTER, ParticlesArg, ScenarioArg, SensorArg, tracker_name,
+    CsvOutArg, DEFAULT_FILTER, LargeArg, ParticlesArg, ScenarioArg, SensorArg, tracker_name,
 };
 use super::track_checks;
 use super::track_tuning::TuningArgs;
@@ -49,6 +49,8 @@ pub struct TrackArgs {
     particles: ParticlesArg,
     #[command(flatten)]
     out: CsvOutArg,
+    #[command(flatten)]
+    large: LargeArg,
 }
 
 /// Runs `track`: reads --bearings, runs the filter and writes the estimates to --out.
@@ -70,6 +72,9 @@ pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
         let (t0, t1) = recorded::scenario_ship_span(&input);
         super::common::warn_track_extension(&sc, t0, t1)?;
     }
+    let mut work = registry::tracker_work(&sc, &[&a.filter], input.t.len() as f64);
+    work.extend(sc.recorded_work(&input.t));
+    a.large.check("track", &work)?;
     let tracker = registry::builtin_tracker(&a.filter, &sc)?;
     let mut findings = plausibility::input_checks(&sc, &input);
     track_checks::refuse_if_strict(&findings, a.strict, &input.name)?;

@@ -27,6 +27,7 @@
 pub mod accum;
 mod closed_loop;
 mod output;
+mod work;
 
 use std::ops::Range;
 use std::sync::atomic::{AtomicU64, Ordering};
