@@ -207,3 +207,31 @@ pub fn parse_models(list: &str, what: &str) -> Result<Vec<SensorModel>> {
         })
         .collect()
 }
+
+/// The unit axis of a line array at `pose`, from tail to head: `(cos psi, sin psi)` with
+/// `psi` the pose's heading (docs/tracking.md, *Towed line arrays*). Horizontal: the one
+/// place where an array pitch would enter.
+#[inline]
+pub fn array_axis(pose: &SensorPose) -> Vector2<f64> {
+    let (s, c) = pose.heading.sin_cos();
+    Vector2::new(c, s)
+}
+
+/// The line of sight from the acoustic centre at `pose` (its position, the array CG) to a
+/// target at `target`: the difference `target - position`, m (not normalised; its norm is
+/// the range). Horizontal: the one place where the array and target depths would enter.
+#[inline]
+pub fn line_of_sight(pose: &SensorPose, target: &Vector2<f64>) -> Vector2<f64> {
+    target - pose.position
+}
+
+/// The conical angle `beta` in `[0, pi]` between an array axis `axis` (unit) and a line of
+/// sight `los` (any length): `cos beta = axis . los / |los|`, computed as
+/// `atan2(|axis x los|, axis . los)`, which is accurate at endfire and broadside alike (an
+/// arc cosine loses half the digits near 0 and pi).
+#[inline]
+pub fn conical_angle(axis: &Vector2<f64>, los: &Vector2<f64>) -> f64 {
+    let cross = axis.x * los.y - axis.y * los.x;
+    let dot = axis.x * los.x + axis.y * los.y;
+    cross.abs().atan2(dot)
+}
