@@ -65,6 +65,7 @@
 //! assert!(last.innovation.unwrap().nis >= 0.0);
 //! ```
 
+pub mod ambiguity;
 pub mod bank;
 mod bearing;
 mod ekf;

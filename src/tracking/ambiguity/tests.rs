@@ -1,0 +1,240 @@
+use super::*;
+use crate::tracking::{Ekf, SigmaPointKf};
+use rand::SeedableRng;
+use rand_distr::{Distribution, StandardNormal};
+use std::f64::consts::PI;
+
+const SD: f64 = 1.5 * PI / 180.0;
+
+fn law() -> ConeNoise {
+    ConeNoise::Cosine {
+        sd_u: SD,
+        cap_rad: 10.0 * PI / 180.0,
+    }
+}
+
+fn motion() -> NearlyConstantVelocity {
+    NearlyConstantVelocity::new(9e-6).unwrap()
+}
+
+/// A hull line array (heading = course) on the paper's ship track, 30 samples a minute
+/// apart: course 140 deg (nautical) until 12 min, a 30 deg/min port turn to 20 deg, then
+/// straight; `turn = false` keeps it on 140 deg. Poses integrated at 1 s.
+fn ship_poses(turn: bool) -> Vec<SensorPose> {
+    let v = units::knots_to_mps(5.0);
+    let mut pos = Vector2::zeros();
+    let mut out = Vec::new();
+    let mut course: f64 = 140.0;
+    for s in 0..=(29 * 60) {
+        let t = s as f64;
+        if s % 60 == 0 {
+            out.push(SensorPose {
+                t,
+                position: pos,
+                heading: units::nautical_deg_to_math_rad(course),
+            });
+        }
+        if turn && (720.0..960.0).contains(&t) {
+            course -= 0.5;
+        }
+        pos += units::unit(units::nautical_deg_to_math_rad(course)) * v;
+    }
+    out
+}
+
+/// The paper's target from t = 0, constant velocity.
+fn target(t: f64) -> StateVector {
+    let v = units::velocity_from_nautical(units::knots_to_mps(4.0), 220.0);
+    StateVector::new(4928.6 + v.x * t, 842.0 + v.y * t, v.x, v.y)
+}
+
+fn cones(poses: &[SensorPose], seed: u64, noise_free: bool) -> Vec<ConeObservation> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    poses
+        .iter()
+        .map(|p| {
+            let x = target(p.t);
+            let m = LineArrayModel::new(p, 1.0).unwrap();
+            let beta = m.cone_to(&Vector2::new(x[0], x[1]));
+            let n: f64 = StandardNormal.sample(&mut rng);
+            let z = if noise_free { beta } else { law().noisy(beta, n) };
+            ConeObservation {
+                t_s: p.t,
+                pose: *p,
+                cone: Some(z),
+            }
+        })
+        .collect()
+}
+
+fn prior() -> BearingPrior {
+    BearingPrior::literature(5000.0, units::knots_to_mps(4.0), SD)
+}
+
+fn filters() -> (Ekf, SigmaPointKf, SigmaPointKf) {
+    (
+        Ekf::new(),
+        SigmaPointKf::unscented(1.0, 2.0, -1.0).unwrap(),
+        SigmaPointKf::cubature(),
+    )
+}
+
+fn run<F: Filter>(f: &F, obs: &[ConeObservation]) -> Vec<SidePoint> {
+    let mut out = Vec::new();
+    run_two_sided(f, &motion(), &prior(), &law(), obs, &mut out).unwrap();
+    out
+}
+
+/// Mirror of a world-frame position in the line through `p` along its heading.
+fn mirror_in(p: &SensorPose, x: &Vector2<f64>) -> Vector2<f64> {
+    let a = units::unit(p.heading);
+    let d = x - p.position;
+    p.position + 2.0 * a.dot(&d) * a - d
+}
+
+/// On a straight tow (course 140 deg, the axis not along a frame axis) the two hypotheses
+/// stay mirror images and the weights stay at 1/2: for the EKF, UKF and CKF, over 30 noisy
+/// samples of each of 5 seeds. Bound 1e-12: the remaining asymmetry is the rounding of the
+/// sensor positions rotated into the axis frame (~1e-13 m across) and, for the sigma-point
+/// filters, the order of their sums.
+#[test]
+fn weights_stay_half_on_a_straight_tow() {
+    let poses = ship_poses(false);
+    let (ekf, ukf, ckf) = filters();
+    for seed in 0..5 {
+        let obs = cones(&poses, seed, false);
+        let runs = [run(&ekf, &obs), run(&ukf, &obs), run(&ckf, &obs)];
+        for (name, pts) in ["ekf", "ukf", "ckf"].iter().zip(&runs) {
+            for (p, o) in pts.iter().zip(&obs) {
+                assert!(
+                    (p.p_starboard - 0.5).abs() < 1e-12,
+                    "{name} seed {seed} t {}: {}",
+                    p.t_s,
+                    p.p_starboard
+                );
+                let ghost = mirror_in(&o.pose, &p.port.position());
+                assert!((ghost - p.starboard.position()).norm() < 1e-6);
+            }
+        }
+    }
+}
+
+/// After the paper's turn the true side wins (the port side: the target bears 80 deg with
+/// the array heading 140 deg), and the merged estimate follows the true hypothesis. Noise
+/// free, so the verdict is deterministic.
+#[test]
+fn the_turn_resolves_the_true_side() {
+    let poses = ship_poses(true);
+    let obs = cones(&poses, 0, true);
+    let first = LineArrayModel::new(&poses[0], 1.0).unwrap();
+    let x0 = target(0.0);
+    assert_eq!(
+        Side::of(&first.axis, &(Vector2::new(x0[0], x0[1]) - poses[0].position)),
+        Some(Side::Port)
+    );
+    let (ekf, ukf, ckf) = filters();
+    for pts in [run(&ekf, &obs), run(&ukf, &obs), run(&ckf, &obs)] {
+        // Exactly 1/2 before the turn (samples 0..=12), resolved by the end.
+        assert!((pts[12].p_starboard - 0.5).abs() < 1e-12);
+        let last = pts.last().unwrap();
+        assert!(last.p_side(Side::Port) > 0.99, "{}", last.p_starboard);
+        let truth = target(last.t_s);
+        let e = (last.merged.position() - Vector2::new(truth[0], truth[1])).norm();
+        assert!(e < 200.0, "{e}");
+    }
+}
+
+/// The target crosses the forward endfire of a straight tow: the hypothesis started on
+/// port follows it through the axis onto the starboard side (its state is continuous; a
+/// fixed-side bearing conversion would reflect it back), and the other follows the ghost.
+#[test]
+fn a_hypothesis_follows_its_target_through_endfire() {
+    // Array heading east at 2.5 m/s; target 4 km ahead and 1 km to port, crossing to
+    // starboard at 3 m/s southward.
+    let poses: Vec<SensorPose> = (0..30)
+        .map(|k| {
+            let t = 60.0 * k as f64;
+            SensorPose {
+                t,
+                position: Vector2::new(2.5 * t, 0.0),
+                heading: 0.0,
+            }
+        })
+        .collect();
+    let tgt = |t: f64| StateVector::new(4000.0, 1000.0 - 1.2 * t, 0.0, -1.2);
+    let obs: Vec<ConeObservation> = poses
+        .iter()
+        .map(|p| {
+            let x = tgt(p.t);
+            let m = LineArrayModel::new(p, 1.0).unwrap();
+            ConeObservation {
+                t_s: p.t,
+                pose: *p,
+                cone: Some(m.cone_to(&Vector2::new(x[0], x[1]))),
+            }
+        })
+        .collect();
+    // The truth crosses the axis at t = 833 s.
+    let p = BearingPrior {
+        range_sd_m: 100.0,
+        speed_sd_mps: 0.2,
+        course_sd_rad: 0.05,
+        ..BearingPrior::literature(4000f64.hypot(1000.0), 1.2, SD)
+    };
+    let mut out = Vec::new();
+    let noise = ConeNoise::Constant { sd_rad: SD };
+    // The prior's course is z1 + pi (towards the sensor): give the filter the truth's
+    // velocity instead by a small motion noise and a tight prior is not possible through
+    // `initiate`, so accept its course and check the side and continuity only.
+    run_two_sided(&Ekf::new(), &motion(), &p, &noise, &obs, &mut out).unwrap();
+    let last = out.last().unwrap();
+    let truth = tgt(last.t_s);
+    // The port-started hypothesis is now on the starboard side (y < 0), near the truth.
+    assert!(last.port.mean[1] < -200.0, "{}", last.port.mean);
+    assert!(
+        (last.port.position() - Vector2::new(truth[0], truth[1])).norm() < 500.0,
+        "{} vs {}",
+        last.port.mean,
+        truth
+    );
+    // And the other one is its mirror on the port side.
+    assert!(last.starboard.mean[1] > 200.0);
+    for w in out.windows(2) {
+        assert!((w[1].port.position() - w[0].port.position()).norm() < 300.0);
+    }
+}
+
+/// A blind sample predicts without updating: the weights do not move.
+#[test]
+fn blind_samples_are_predictions() {
+    let poses = ship_poses(true);
+    let mut obs = cones(&poses, 3, false);
+    for o in obs.iter_mut().skip(16).take(3) {
+        o.cone = None;
+    }
+    let pts = run(&Ekf::new(), &obs);
+    for k in 16..19 {
+        assert_eq!(pts[k].p_starboard, pts[15].p_starboard);
+        assert!(pts[k].innovation.is_none());
+    }
+    let mut out = Vec::new();
+    obs[0].cone = None;
+    let e = run_two_sided(&Ekf::new(), &motion(), &prior(), &law(), &obs, &mut out).unwrap_err();
+    assert_eq!(e.step, 0);
+}
+
+#[test]
+fn frame_round_trip_and_exact_mirror() {
+    let pose = SensorPose {
+        t: 0.0,
+        position: Vector2::new(120.0, -40.0),
+        heading: 2.2,
+    };
+    let g = prior().initiate(0.4, &Vector2::new(3.0, 4.0)).unwrap();
+    let f = AxisFrame::of(&pose);
+    let back = f.to_world(&f.to_frame(&g));
+    assert!((back.mean - g.mean).norm() < 1e-9);
+    assert!((back.cov - g.cov).norm() < 1e-9 * g.cov.norm());
+    let m = mirror_state(&mirror_state(&g));
+    assert_eq!(m, g);
+}
