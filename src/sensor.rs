@@ -235,3 +235,91 @@ pub fn conical_angle(axis: &Vector2<f64>, los: &Vector2<f64>) -> f64 {
     let dot = axis.x * los.x + axis.y * los.y;
     cross.abs().atan2(dot)
 }
+
+/// The array-pose models a line-array tracker can be given: where the array is *and which
+/// way it heads* (docs/tracking.md, *Towed line arrays*). The first three are the
+/// [`SensorModel`]s (their positions and headings); `compass` takes the position from the
+/// tracker's cable model and the heading from the array's heading sensors, the true heading
+/// plus a bias and Gaussian noise ([`compass_poses`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ArrayPoseModel {
+    /// The array at the ship, heading the ship's course.
+    Ship,
+    /// Position and heading along the ship's past track, one layback astern.
+    Wake,
+    /// Position and heading from the tracker's cable model.
+    Cable,
+    /// Position from the tracker's cable model, heading measured (noise and bias).
+    Compass,
+}
+
+impl ArrayPoseModel {
+    /// Every model, in table order.
+    pub const ALL: [ArrayPoseModel; 4] = [
+        ArrayPoseModel::Ship,
+        ArrayPoseModel::Wake,
+        ArrayPoseModel::Cable,
+        ArrayPoseModel::Compass,
+    ];
+
+    /// Name as used on the command line and in CSV files.
+    pub fn name(self) -> &'static str {
+        match self {
+            ArrayPoseModel::Ship => "ship",
+            ArrayPoseModel::Wake => "wake",
+            ArrayPoseModel::Cable => "cable",
+            ArrayPoseModel::Compass => "compass",
+        }
+    }
+
+    /// Parses a name.
+    pub fn from_name(name: &str) -> Option<ArrayPoseModel> {
+        ArrayPoseModel::ALL.into_iter().find(|m| m.name() == name)
+    }
+
+    /// The sensor model whose positions this model uses.
+    pub fn position_model(self) -> SensorModel {
+        match self {
+            ArrayPoseModel::Ship => SensorModel::Ship,
+            ArrayPoseModel::Wake => SensorModel::Wake,
+            ArrayPoseModel::Cable | ArrayPoseModel::Compass => SensorModel::Cable,
+        }
+    }
+}
+
+/// Parses a comma-separated list of array-pose model names, naming the bad one.
+pub fn parse_array_models(list: &str, what: &str) -> Result<Vec<ArrayPoseModel>> {
+    list.split(',')
+        .map(|n| {
+            ArrayPoseModel::from_name(n.trim()).ok_or_else(|| {
+                Error::invalid(
+                    "command line",
+                    what,
+                    format!("unknown sensor model '{n}' (allowed: ship, wake, cable, compass)"),
+                )
+            })
+        })
+        .collect()
+}
+
+/// The `compass` model's poses: the positions of `cable` (the tracker's cable model) with
+/// the headings of `truth` measured by a heading sensor, `psi + bias + sd n_k`, one
+/// standard normal `n_k` per sample from `normals` (the caller draws them from a stream of
+/// their own, so that adding the compass changes no other draw).
+pub fn compass_poses(
+    cable: &[SensorPose],
+    truth: &[SensorPose],
+    sd_rad: f64,
+    bias_rad: f64,
+    normals: &[f64],
+) -> Vec<SensorPose> {
+    cable
+        .iter()
+        .zip(truth)
+        .zip(normals)
+        .map(|((c, t), n)| SensorPose {
+            heading: crate::units::wrap_pi(t.heading + bias_rad + sd_rad * n),
+            ..*c
+        })
+        .collect()
+}

@@ -31,6 +31,7 @@
 //! assert!(metrics.final_pos_err_m() < 1000.0);
 //! ```
 
+pub mod line_array;
 pub mod registry;
 
 use nalgebra::Vector2;
@@ -46,6 +47,7 @@ use crate::tracking::{
     run_tracker_into, truth,
 };
 
+pub use self::line_array::{ConeOutcome, LineArraySetup};
 pub use self::registry::{Builtins, Filters};
 use crate::units;
 
@@ -130,6 +132,8 @@ pub struct Engagement {
     pub filters: Filters,
     /// The built-in trackers, configured from the scenario ([`registry::BUILTINS`]).
     pub builtins: Builtins,
+    /// The line array's settings, for a scenario that measures conical angles.
+    pub line_array: Option<LineArraySetup>,
 }
 
 /// The initiation prior of a scenario's `[tracker]` table, with the `[sensor]` bearing
@@ -191,6 +195,7 @@ impl Engagement {
             },
             filters: Filters::from_scenario(sc)?,
             builtins: Builtins::from_scenario(sc)?,
+            line_array: LineArraySetup::from_scenario(sc)?,
         })
     }
 

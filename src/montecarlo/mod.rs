@@ -25,6 +25,7 @@
 //! the threshold).
 
 pub mod accum;
+pub mod cones;
 mod output;
 
 use std::ops::Range;

@@ -111,7 +111,7 @@ pub mod water;
 pub use cable::{CableSpec, DragLaw, SectionSpec};
 pub use integrator::{IntegratorSpec, MethodName};
 pub use planner::{Criterion, PlannerSpec, convex_polygon_orientation};
-pub use sensor::{SensorMount, SensorSpec};
+pub use sensor::{ConeNoiseLaw, LineArraySettings, MeasurementKind, SensorMount, SensorSpec};
 pub use ship::{Leg, LegSpec, ResolvedLeg, ShipSpec, TurnDirection, resolve_legs};
 pub use simulation::{SimulationSpec, regular_times};
 pub use target::TargetSpec;

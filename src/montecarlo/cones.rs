@@ -1,0 +1,363 @@
+//! Line-array studies: the two-hypothesis trackers on conical angles, per tracker x
+//! array-pose model, with the left/right resolution statistics (docs/tracking.md, *Towed
+//! line arrays*).
+//!
+//! Run `i` draws exactly what run `i` of the bearing study draws ([`Engagement::draw_run`]);
+//! its cones use the same normals. Runs are computed in parallel and reduced in run order,
+//! so the result does not depend on the thread count.
+//!
+//! Per pair: the fraction of runs whose posterior of the true side at the end is `> 0.5`
+//! (correct), `< 0.5` (wrong), or within `1e-9` of `1/2` or failed (unresolved); the median
+//! and 90th percentile of the time to resolution (the first sample from which the true
+//! side's posterior stays above 0.99, over the runs that reach it); the track loss and the
+//! final RMSE of the merged estimate over the runs that kept track; the mean posterior of
+//! the true side per sample. Paired comparisons use the final position error capped at the
+//! track-loss threshold, as the bearing study does.
+
+use std::ops::Range;
+
+use rayon::prelude::*;
+
+use crate::engagement::Engagement;
+use crate::error::{Error, Result};
+use crate::sensor::ArrayPoseModel;
+
+/// What a line-array study runs.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ConeStudySpec {
+    /// Seed.
+    pub seed: u64,
+    /// Runs.
+    pub runs: Range<u64>,
+    /// Filters (`ekf`, `ukf`, `ckf`), in table order.
+    pub filters: Vec<String>,
+    /// Array-pose models, in table order.
+    pub models: Vec<ArrayPoseModel>,
+}
+
+/// One run of one pair.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ConeRunRecord {
+    /// Final position error capped at the track-loss threshold (the threshold for a
+    /// failure), m.
+    pub final_err_capped_m: f64,
+    /// Lost or failed.
+    pub lost: bool,
+    /// Posterior of the true side at the end (`NaN` for a failure).
+    pub p_true_end: f64,
+    /// First sample index from which the true side stays above 0.99.
+    pub resolved_from: Option<usize>,
+}
+
+/// The results of one tracker x array-pose model pair.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConePair {
+    /// Filter name.
+    pub filter: String,
+    /// Array-pose model.
+    pub model: ArrayPoseModel,
+    /// Per run, in run order.
+    pub runs: Vec<ConeRunRecord>,
+    /// Sum over kept runs of the squared position error, per sample.
+    pub sum_sq_pos_kept: Vec<f64>,
+    /// Sum over non-failed runs of the true side's posterior, per sample.
+    pub sum_p_true: Vec<f64>,
+    /// Non-failed runs (the divisor of `sum_p_true`).
+    pub ran: u64,
+}
+
+/// Half-width around 1/2 within which a final posterior counts as unresolved.
+pub const UNRESOLVED_BAND: f64 = 1e-9;
+
+/// The level the true side's posterior must stay above to count as resolved.
+pub const RESOLVED_LEVEL: f64 = 0.99;
+
+impl ConePair {
+    /// Number of runs.
+    pub fn n(&self) -> usize {
+        self.runs.len()
+    }
+
+    /// `(correct, wrong, unresolved)` counts at the end.
+    pub fn verdicts(&self) -> (usize, usize, usize) {
+        let mut c = (0, 0, 0);
+        for r in &self.runs {
+            let p = r.p_true_end;
+            if p.is_nan() || (p - 0.5).abs() <= UNRESOLVED_BAND {
+                c.2 += 1;
+            } else if p > 0.5 {
+                c.0 += 1;
+            } else {
+                c.1 += 1;
+            }
+        }
+        c
+    }
+
+    /// Kept runs.
+    pub fn kept(&self) -> usize {
+        self.runs.iter().filter(|r| !r.lost).count()
+    }
+
+    /// Final RMSE of the merged estimate over kept runs, m (`NaN` with none kept).
+    pub fn final_rmse_m(&self) -> f64 {
+        let k = self.kept();
+        match self.sum_sq_pos_kept.last() {
+            Some(s) if k > 0 => (s / k as f64).sqrt(),
+            _ => f64::NAN,
+        }
+    }
+
+    /// The `q`-quantile (0..1, nearest rank) of the resolution sample index over the runs
+    /// that resolved, or `None` if none did.
+    pub fn resolution_quantile(&self, q: f64) -> Option<usize> {
+        let mut v: Vec<usize> = self.runs.iter().filter_map(|r| r.resolved_from).collect();
+        if v.is_empty() {
+            return None;
+        }
+        v.sort_unstable();
+        let rank = ((q * v.len() as f64).ceil() as usize).clamp(1, v.len());
+        Some(v[rank - 1])
+    }
+
+    /// Mean posterior of the true side per sample, over the runs that ran.
+    pub fn mean_p_true(&self) -> Vec<f64> {
+        self.sum_p_true
+            .iter()
+            .map(|s| s / self.ran.max(1) as f64)
+            .collect()
+    }
+}
+
+/// A paired comparison of two pairs on the same runs: `d = e_a^2 - e_b^2` (capped final
+/// errors), its mean, standard error and the one-sided p-value of "a is no better" (normal
+/// approximation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ConePaired {
+    /// Runs.
+    pub runs: usize,
+    /// Mean of `d`, m^2.
+    pub mean_d_m2: f64,
+    /// Its standard error, m^2.
+    pub se_d_m2: f64,
+    /// One-sided p-value.
+    pub p: f64,
+}
+
+/// A line-array study's results.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConeStudy {
+    /// What was run.
+    pub spec: ConeStudySpec,
+    /// Sample times, s.
+    pub times: Vec<f64>,
+    /// Per pair, filter-major then model.
+    pub pairs: Vec<ConePair>,
+    /// The nominal PCRLB of the cone measurement with the side known, final position, m.
+    pub pcrlb_final_pos_m: f64,
+}
+
+impl ConeStudy {
+    /// The pair of `filter` and `model`.
+    pub fn pair(&self, filter: &str, model: ArrayPoseModel) -> Option<&ConePair> {
+        self.pairs.iter().find(|p| p.filter == filter && p.model == model)
+    }
+
+    /// The paired comparison of `a` against `b` (both in the study).
+    pub fn paired(&self, a: &ConePair, b: &ConePair) -> ConePaired {
+        let d: Vec<f64> = a
+            .runs
+            .iter()
+            .zip(&b.runs)
+            .map(|(x, y)| x.final_err_capped_m.powi(2) - y.final_err_capped_m.powi(2))
+            .collect();
+        let n = d.len() as f64;
+        let mean = d.iter().sum::<f64>() / n;
+        let var = d.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+        let se = (var / n).sqrt();
+        let z = if se > 0.0 { mean / se } else { f64::NAN };
+        ConePaired {
+            runs: d.len(),
+            mean_d_m2: mean,
+            se_d_m2: se,
+            p: 0.5 * statrs::function::erf::erfc(-z / std::f64::consts::SQRT_2),
+        }
+    }
+}
+
+/// Runs a line-array study on `engagement` (a line-array scenario's).
+pub fn run_cone_study(engagement: &Engagement, spec: &ConeStudySpec) -> Result<ConeStudy> {
+    engagement.line_array_setup()?;
+    for f in &spec.filters {
+        if !crate::engagement::line_array::CONE_FILTERS.contains(&f.as_str()) {
+            return Err(Error::invalid(
+                "command line",
+                "--filters",
+                format!(
+                    "'{f}' cannot run on conical angles (line-array trackers: {})",
+                    crate::engagement::line_array::CONE_FILTERS.join(", ")
+                ),
+            ));
+        }
+    }
+    let n_samples = engagement.samples();
+    let threshold = engagement.loss.threshold_m;
+    type RunOut = Vec<(ConeRunRecord, Option<Vec<f64>>, Option<Vec<f64>>)>;
+    let per_run: Vec<Result<RunOut>> = spec
+        .runs
+        .clone()
+        .into_par_iter()
+        .map(|run| {
+            let draw = engagement.draw_run(spec.seed, run)?;
+            let mut out = Vec::new();
+            for f in &spec.filters {
+                for &m in &spec.models {
+                    let o = engagement.evaluate_cones(&draw, f, m)?;
+                    let rec = match &o.metrics {
+                        Ok(met) => ConeRunRecord {
+                            final_err_capped_m: met.final_pos_err_m().min(threshold),
+                            lost: met.lost,
+                            p_true_end: o.p_true().last().copied().unwrap_or(f64::NAN),
+                            resolved_from: o.resolved_from(RESOLVED_LEVEL),
+                        },
+                        Err(_) => ConeRunRecord {
+                            final_err_capped_m: threshold,
+                            lost: true,
+                            p_true_end: f64::NAN,
+                            resolved_from: None,
+                        },
+                    };
+                    let sq = o.metrics.as_ref().ok().filter(|m| !m.lost).map(|m| {
+                        m.samples.iter().map(|s| s.pos_err_m * s.pos_err_m).collect()
+                    });
+                    let pt = o.metrics.as_ref().ok().map(|_| o.p_true());
+                    out.push((rec, sq, pt));
+                }
+            }
+            Ok(out)
+        })
+        .collect();
+    let mut pairs: Vec<ConePair> = spec
+        .filters
+        .iter()
+        .flat_map(|f| {
+            spec.models.iter().map(move |&m| ConePair {
+                filter: f.clone(),
+                model: m,
+                runs: Vec::new(),
+                sum_sq_pos_kept: vec![0.0; n_samples],
+                sum_p_true: vec![0.0; n_samples],
+                ran: 0,
+            })
+        })
+        .collect();
+    for run in per_run {
+        for (pair, (rec, sq, pt)) in pairs.iter_mut().zip(run?) {
+            pair.runs.push(rec);
+            if let Some(sq) = sq {
+                for (s, v) in pair.sum_sq_pos_kept.iter_mut().zip(sq) {
+                    *s += v;
+                }
+            }
+            if let Some(pt) = pt {
+                pair.ran += 1;
+                for (s, v) in pair.sum_p_true.iter_mut().zip(pt) {
+                    *s += v;
+                }
+            }
+        }
+    }
+    let pcrlb = engagement.nominal_cone_pcrlb()?;
+    Ok(ConeStudy {
+        spec: spec.clone(),
+        times: engagement.times.clone(),
+        pairs,
+        pcrlb_final_pos_m: pcrlb.last().map_or(f64::NAN, |p| p.pos_m),
+    })
+}
+
+/// The columns of [`cone_summary_csv`].
+pub const CONE_SUMMARY_COLUMNS: &str = "filter,sensor,runs,kept,track_loss_pct,final_rmse_pos_m,\
+resolved_correct_frac,resolved_wrong_frac,unresolved_frac,resolution_median_min,\
+resolution_p90_min,pcrlb_cone_final_pos_m";
+
+/// The study as CSV: one row per pair ([`CONE_SUMMARY_COLUMNS`]); times to resolution in
+/// minutes from the first sample, empty when no run resolved; RMSE empty with no kept run.
+pub fn cone_summary_csv(s: &ConeStudy) -> String {
+    let mut out = String::from(CONE_SUMMARY_COLUMNS);
+    out.push('\n');
+    let t0 = s.times.first().copied().unwrap_or(0.0);
+    let minutes = |k: Option<usize>| k.map_or(String::new(), |k| format!("{}", (s.times[k] - t0) / 60.0));
+    for p in &s.pairs {
+        let n = p.n().max(1) as f64;
+        let (c, w, u) = p.verdicts();
+        let rmse = p.final_rmse_m();
+        out.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            p.filter,
+            p.model.name(),
+            p.n(),
+            p.kept(),
+            100.0 * (p.n() - p.kept()) as f64 / n,
+            if rmse.is_finite() { format!("{rmse}") } else { String::new() },
+            c as f64 / n,
+            w as f64 / n,
+            u as f64 / n,
+            minutes(p.resolution_quantile(0.5)),
+            minutes(p.resolution_quantile(0.9)),
+            s.pcrlb_final_pos_m,
+        ));
+    }
+    out
+}
+
+/// The study as a text table, with the paired comparisons of each filter's models in
+/// table order (`e(a)^2 - e(b)^2` of the capped final errors).
+pub fn cone_summary_table(s: &ConeStudy) -> String {
+    let mut out = format!(
+        "{:<6} {:<8} {:>5} {:>7} {:>11} {:>9} {:>8} {:>11} {:>11} {:>9}\n",
+        "filter", "sensor", "runs", "loss %", "RMSE end m", "right %", "wrong %", "unresolved %",
+        "t_res med", "t_res p90"
+    );
+    let t0 = s.times.first().copied().unwrap_or(0.0);
+    let minutes = |k: Option<usize>| {
+        k.map_or("-".to_string(), |k| format!("{:.0} min", (s.times[k] - t0) / 60.0))
+    };
+    for p in &s.pairs {
+        let n = p.n().max(1) as f64;
+        let (c, w, u) = p.verdicts();
+        out.push_str(&format!(
+            "{:<6} {:<8} {:>5} {:>7.1} {:>11.0} {:>9.1} {:>8.1} {:>12.1} {:>11} {:>9}\n",
+            p.filter,
+            p.model.name(),
+            p.n(),
+            100.0 * (p.n() - p.kept()) as f64 / n,
+            p.final_rmse_m(),
+            100.0 * c as f64 / n,
+            100.0 * w as f64 / n,
+            100.0 * u as f64 / n,
+            minutes(p.resolution_quantile(0.5)),
+            minutes(p.resolution_quantile(0.9)),
+        ));
+    }
+    out.push_str(&format!(
+        "PCRLB of the cone measurement, side known (nominal truth), final position: {:.0} m\n",
+        s.pcrlb_final_pos_m
+    ));
+    for f in &s.spec.filters {
+        let ps: Vec<&ConePair> = s.pairs.iter().filter(|p| &p.filter == f).collect();
+        for w in ps.windows(2) {
+            let (a, b) = (w[1], w[0]);
+            let c = s.paired(a, b);
+            out.push_str(&format!(
+                "paired {f}: e({})^2 - e({})^2 = {:.0} +/- {:.0} m^2 (one-sided p = {:.2e})\n",
+                a.model.name(),
+                b.model.name(),
+                c.mean_d_m2,
+                c.se_d_m2,
+                c.p
+            ));
+        }
+    }
+    out
+}
