@@ -297,3 +297,35 @@ pub fn paired_better(
     }
     Ok(c)
 }
+
+/// Checks that, in a line-array study, array-pose model `a` is better than `b` for
+/// `filter`: lower squared final error (capped at the track-loss threshold) on the same
+/// runs at one-sided significance `alpha` (normal approximation to the paired t-test).
+pub fn cone_paired_better(
+    study: &crate::montecarlo::cones::ConeStudy,
+    filter: &str,
+    a: crate::sensor::ArrayPoseModel,
+    b: crate::sensor::ArrayPoseModel,
+    alpha: f64,
+) -> std::result::Result<crate::montecarlo::cones::ConePaired, RegressionFailure> {
+    let name = |m: crate::sensor::ArrayPoseModel| format!("{filter}/{}", m.name());
+    let pa = study
+        .pair(filter, a)
+        .ok_or_else(|| fail(format!("{} is not in the study", name(a))))?;
+    let pb = study
+        .pair(filter, b)
+        .ok_or_else(|| fail(format!("{} is not in the study", name(b))))?;
+    let c = study.paired(pa, pb);
+    if c.p.is_nan() || c.p >= alpha {
+        return Err(fail(format!(
+            "{} is not better than {} in final error: mean of e_a^2 - e_b^2 = {:.0} m^2 +/- \
+             {:.0} (one-sided p = {:.3e}, required < {alpha})",
+            name(a),
+            name(b),
+            c.mean_d_m2,
+            c.se_d_m2,
+            c.p
+        )));
+    }
+    Ok(c)
+}

@@ -23,8 +23,9 @@
 //! `y` and `v_y`: the starboard hypothesis starts as the exact mirror of the port one, the
 //! cone model is exactly symmetric in that frame (`atan2(|a x d|, a . d)` with `a = (1, 0)`),
 //! and a Gaussian filter maps the mirror to the mirror (its Cholesky factors and sigma
-//! points are mirrored, up to the order of its sums). Tested: on a straight tow the weights
-//! stay 1/2 to rounding. Estimates are turned back to east-north for the output.
+//! points are mirrored, up to the order of its sums). A later pose on the first axis to within
+//! 1e-9 rad and 1e-6 m is put on it exactly ([`SNAP_HEADING_RAD`]). Tested: on a straight
+//! tow the weights stay 1/2 to rounding. Estimates are turned back to east-north for the output.
 //!
 //! A sample in the endfire blind sector (`cone == None`) is a prediction only.
 
@@ -90,6 +91,13 @@ impl SidePoint {
     }
 }
 
+/// A pose whose heading is within this of the first pose's (rad) and whose acoustic
+/// centre is within [`SNAP_OFFSET_M`] of the first axis is taken to be on that axis.
+pub const SNAP_HEADING_RAD: f64 = 1e-9;
+
+/// See [`SNAP_HEADING_RAD`], m.
+pub const SNAP_OFFSET_M: f64 = 1e-6;
+
 /// The axis frame of a pose: origin at its position, x along its heading.
 #[derive(Debug, Clone, Copy)]
 struct AxisFrame {
@@ -110,13 +118,24 @@ impl AxisFrame {
         }
     }
 
-    /// A pose in the frame (position rotated by `-psi0`, heading `wrap(psi - psi0)`).
+    /// A pose in the frame (position rotated by `-psi0`, heading `wrap(psi - psi0)`). A
+    /// pose on the first axis to within [`SNAP_HEADING_RAD`] and [`SNAP_OFFSET_M`] is put on
+    /// it exactly (heading 0, across-axis offset 0), so that a straight tow is exactly
+    /// symmetric: a cable model's integrator leaves ~1e-12 rad of jitter in the heading of a
+    /// straight-towed array, which would otherwise move the weights by ~1e-9 before a turn.
     fn pose(&self, p: &SensorPose) -> SensorPose {
         let d = p.position - self.origin;
+        let mut position =
+            Vector2::new(self.c * d.x + self.s * d.y, -self.s * d.x + self.c * d.y);
+        let mut heading = units::wrap_pi(p.heading - self.heading);
+        if heading.abs() <= SNAP_HEADING_RAD && position.y.abs() <= SNAP_OFFSET_M {
+            heading = 0.0;
+            position.y = 0.0;
+        }
         SensorPose {
             t: p.t,
-            position: Vector2::new(self.c * d.x + self.s * d.y, -self.s * d.x + self.c * d.y),
-            heading: units::wrap_pi(p.heading - self.heading),
+            position,
+            heading,
         }
     }
 

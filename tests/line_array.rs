@@ -1,0 +1,159 @@
+//! The line array end to end: the paper engagement measured by conical angles
+//! (`scenarios/paper-line-array.toml`), the two-hypothesis trackers and the array-pose
+//! models (docs/tracking.md, *Towed line arrays*).
+
+use nalgebra::Vector2;
+use towed_tma::engagement::Engagement;
+use towed_tma::engagement::line_array::true_cone;
+use towed_tma::montecarlo::cones::{ConeStudySpec, run_cone_study};
+use towed_tma::regression::cone_paired_better;
+use towed_tma::scenario::Scenario;
+use towed_tma::sensor::{ArrayPoseModel, compass_poses};
+use towed_tma::tracking::branch_bearings;
+use towed_tma::units;
+
+fn scenario() -> Scenario {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/paper-line-array.toml");
+    Scenario::from_path(std::path::Path::new(path)).unwrap()
+}
+
+fn with_sensor(extra: &str) -> towed_tma::Result<Scenario> {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/paper-line-array.toml"
+    ))
+    .unwrap();
+    let text = text.replace("heading_bias_deg = 0.0\n", &format!("heading_bias_deg = 0.0\n{extra}\n"));
+    Scenario::from_toml_str(&text, "test.toml")
+}
+
+/// The paired regression test: on the same 300 runs, the cable model beats the wake model,
+/// which beats the ship model, in squared final error of the merged two-hypothesis UKF and
+/// EKF, each at one-sided significance 1e-6 (1000-run values: p = 3e-57 and 0 for the UKF,
+/// 3e-118 and 2e-231 for the EKF; README, *Towed line arrays*).
+#[test]
+fn cable_beats_wake_beats_ship() {
+    let e = Engagement::from_scenario(&scenario()).unwrap();
+    let spec = ConeStudySpec {
+        seed: 1,
+        runs: 0..300,
+        filters: vec!["ekf".into(), "ukf".into()],
+        models: vec![ArrayPoseModel::Ship, ArrayPoseModel::Wake, ArrayPoseModel::Cable],
+    };
+    let s = run_cone_study(&e, &spec).unwrap();
+    for f in ["ekf", "ukf"] {
+        cone_paired_better(&s, f, ArrayPoseModel::Cable, ArrayPoseModel::Wake, 1e-6).unwrap();
+        cone_paired_better(&s, f, ArrayPoseModel::Wake, ArrayPoseModel::Ship, 1e-6).unwrap();
+    }
+    // Assuming the array along the ship's course costs: most ship-model tracks are lost.
+    let ship = s.pair("ukf", ArrayPoseModel::Ship).unwrap();
+    let cable = s.pair("ukf", ArrayPoseModel::Cable).unwrap();
+    assert!(ship.kept() < cable.kept());
+    // Deterministic: the same study twice gives the same records.
+    let again = run_cone_study(&e, &spec).unwrap();
+    assert_eq!(again, s);
+}
+
+/// With a heading-sensor bias of b and no noise, the compass model's headings are the true
+/// ones plus b, so both branches of every cone are biased by exactly b.
+#[test]
+fn a_heading_bias_biases_both_branches() {
+    let b = units::deg_to_rad(2.0);
+    let e = Engagement::from_scenario(&scenario()).unwrap();
+    let truth = &e.geometry.truth;
+    let cable = e.geometry.poses(towed_tma::sensor::SensorModel::Cable);
+    let normals = vec![1.0; truth.len()];
+    let poses = compass_poses(cable, truth, 0.0, b, &normals);
+    let draw = e.draw_run(1, 0).unwrap();
+    for ((p, t), x) in poses.iter().zip(truth).zip(&draw.truth) {
+        assert_eq!(p.position, cable[t_index(truth, t)].position);
+        let beta = true_cone(t, &Vector2::new(x[0], x[1]));
+        let (tp, ts) = branch_bearings(t.heading, beta);
+        let (cp, cs) = branch_bearings(p.heading, beta);
+        assert!((units::wrap_pi(cp - tp) - b).abs() < 1e-12);
+        assert!((units::wrap_pi(cs - ts) - b).abs() < 1e-12);
+    }
+    // Noise enters one to one: a normal of 1 with sd s gives s on top of the bias.
+    let s = units::deg_to_rad(0.5);
+    let noisy = compass_poses(cable, truth, s, b, &normals);
+    for (p, t) in noisy.iter().zip(truth) {
+        assert!((units::wrap_pi(p.heading - t.heading) - (b + s)).abs() < 1e-12);
+    }
+    // The study's compass stream is its own: the cable model's results do not change
+    // when the compass is added.
+    let d = e.draw_run(1, 3).unwrap();
+    let before = e.evaluate_cones(&d, "ekf", ArrayPoseModel::Cable).unwrap();
+    let _ = e.evaluate_cones(&d, "ekf", ArrayPoseModel::Compass).unwrap();
+    let after = e.evaluate_cones(&d, "ekf", ArrayPoseModel::Cable).unwrap();
+    assert_eq!(before.points, after.points);
+}
+
+fn t_index(truth: &[towed_tma::sensor::SensorPose], t: &towed_tma::sensor::SensorPose) -> usize {
+    truth.iter().position(|p| p.t == t.t).unwrap()
+}
+
+/// Before the turn every run's two hypotheses have weight 1/2: exactly for the EKF (its
+/// arithmetic maps the mirror to the mirror), to 1e-10 for the UKF and CKF (whose mirrored
+/// sigma points are summed in another order; 6.5e-12 at most over 50 runs): no
+/// run is resolved by the straight leg under the ship, wake and cable models (the compass
+/// model's heading noise really does change the axis from sample to sample, so it is left
+/// out).
+#[test]
+fn no_run_resolves_before_the_turn() {
+    let e = Engagement::from_scenario(&scenario()).unwrap();
+    for run in 0..20 {
+        let d = e.draw_run(7, run).unwrap();
+        for f in ["ekf", "ukf", "ckf"] {
+            for m in [ArrayPoseModel::Ship, ArrayPoseModel::Wake, ArrayPoseModel::Cable] {
+                let o = e.evaluate_cones(&d, f, m).unwrap();
+                for p in &o.points[..=12] {
+                    if f == "ekf" {
+                        assert_eq!(p.p_starboard, 0.5, "{f}/{} run {run}", m.name());
+                    } else {
+                        assert!((p.p_starboard - 0.5).abs() < 1e-10, "{f}/{} run {run}", m.name());
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn line_array_keys_are_validated() {
+    let bad = [
+        ("endfire_cap_deg = 1.0", "endfire_cap_deg"),
+        ("endfire_blind_deg = 50.0", "endfire_blind_deg"),
+        ("heading_sigma_deg = -1.0", "heading_sigma_deg"),
+        ("heading_bias_deg = 200.0", "heading_bias_deg"),
+    ];
+    for (line, field) in bad {
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/scenarios/paper-line-array.toml"
+        ))
+        .unwrap();
+        let key = line.split(' ').next().unwrap();
+        let text: String = text
+            .lines()
+            .filter(|l| !l.starts_with(key))
+            .collect::<Vec<_>>()
+            .join("\n")
+            .replace("measurement = \"line_array\"", &format!("measurement = \"line_array\"\n{line}"));
+        let e = Scenario::from_toml_str(&text, "t.toml").unwrap_err().to_string();
+        assert!(e.contains(&format!("sensor.{field}")), "{e}");
+    }
+    // A line-array key on a bearing sensor is refused, naming it.
+    let paper = towed_tma::scenario::PAPER_TOML.replace(
+        "bearing_sigma_deg = 1.5",
+        "bearing_sigma_deg = 1.5\nendfire_cap_deg = 12.0",
+    );
+    let e = Scenario::from_toml_str(&paper, "p.toml").unwrap_err().to_string();
+    assert!(e.contains("sensor.endfire_cap_deg") && e.contains("line_array"), "{e}");
+    let e = with_sensor("cone_noise = \"sine\"").unwrap_err().to_string();
+    assert!(e.contains("cone_noise") || e.contains("sine"), "{e}");
+    // A bearing-only tracker on a line-array scenario is refused with the allowed list.
+    let en = Engagement::from_scenario(&scenario()).unwrap();
+    let d = en.draw_run(1, 0).unwrap();
+    let e = en.evaluate_cones(&d, "pf", ArrayPoseModel::Cable).unwrap_err().to_string();
+    assert!(e.contains("ekf, ukf, ckf"), "{e}");
+}
