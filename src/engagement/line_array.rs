@@ -17,7 +17,9 @@ use crate::scenario::{ConeNoiseLaw, Scenario};
 use crate::sensor::{
     ArrayPoseModel, SensorPose, array_axis, compass_poses, conical_angle, line_of_sight,
 };
-use crate::tracking::ambiguity::{ConeObservation, SidePoint, run_two_sided};
+use crate::tracking::ambiguity::{
+    ConeObservation, SideBankConfig, SidePoint, run_two_sided, run_two_sided_bank,
+};
 use crate::tracking::{
     ConeNoise, FilterFailure, Side, StateMatrix, TrackPoint, spd_inverse, truth,
 };
@@ -36,6 +38,8 @@ pub struct LineArraySetup {
     pub heading_sd_rad: f64,
     /// The compass model's heading bias, rad.
     pub heading_bias_rad: f64,
+    /// The per-side range banks of `rpekf` and `rpukf` (`[tracker.bank]`).
+    pub bank: SideBankConfig,
 }
 
 impl LineArraySetup {
@@ -60,6 +64,14 @@ impl LineArraySetup {
             blind_rad: units::deg_to_rad(la.blind_deg),
             heading_sd_rad: units::deg_to_rad(la.heading_sigma_deg),
             heading_bias_rad: units::deg_to_rad(la.heading_bias_deg),
+            bank: {
+                let b = super::registry::bank_config(sc);
+                SideBankConfig {
+                    components: b.components,
+                    span: b.span,
+                    weights: b.initial_weights,
+                }
+            },
         }))
     }
 
@@ -117,8 +129,10 @@ impl ConeOutcome {
     }
 }
 
-/// The Gaussian filters a line-array study can run as two-hypothesis banks.
-pub const CONE_FILTERS: [&str; 3] = ["ekf", "ukf", "ckf"];
+/// The trackers a line-array study can run: the Gaussian filters as two-hypothesis banks
+/// (one filter per side), and the range-parameterised banks per side (`rpekf`, `rpukf`:
+/// `[tracker.bank]`'s components on each side).
+pub const CONE_FILTERS: [&str; 5] = ["ekf", "ukf", "ckf", "rpekf", "rpukf"];
 
 impl Engagement {
     /// The line-array setup, or an error saying the scenario measures bearings.
@@ -173,8 +187,8 @@ impl Engagement {
         ))
     }
 
-    /// Runs the two-hypothesis bank of the Gaussian filter `filter` (`ekf`, `ukf` or
-    /// `ckf`, configured from the scenario) told the array pose by `model`, and scores its
+    /// Runs the two-hypothesis tracker `filter` ([`CONE_FILTERS`], configured from the
+    /// scenario) told the array pose by `model`, and scores its
     /// merged estimate.
     pub fn evaluate_cones<R: Rng + Clone>(
         &self,
@@ -204,6 +218,24 @@ impl Engagement {
             "ekf" => run_two_sided(&f.ekf, &self.filter_motion, &prior, &la.noise, &obs, &mut points),
             "ukf" => run_two_sided(&f.ukf, &self.filter_motion, &prior, &la.noise, &obs, &mut points),
             "ckf" => run_two_sided(&f.ckf, &self.filter_motion, &prior, &la.noise, &obs, &mut points),
+            "rpekf" => run_two_sided_bank(
+                &f.ekf,
+                &self.filter_motion,
+                &prior,
+                &la.noise,
+                &la.bank,
+                &obs,
+                &mut points,
+            ),
+            "rpukf" => run_two_sided_bank(
+                &f.ukf,
+                &self.filter_motion,
+                &prior,
+                &la.noise,
+                &la.bank,
+                &obs,
+                &mut points,
+            ),
             other => {
                 return Err(Error::invalid(
                     "engagement",

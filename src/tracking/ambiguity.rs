@@ -35,8 +35,11 @@ use crate::error::Error;
 use crate::sensor::SensorPose;
 use crate::units;
 
+use super::bank::{InitialWeights, RangeSpan, initial_mixture};
+use super::bearing::BearingModel;
 use super::filter::{Filter, Innovation};
 use super::init::BearingPrior;
+use super::mixture::log_likelihood;
 use super::line_array::{ConeNoise, LineArrayModel, Side};
 use super::ncv::NearlyConstantVelocity;
 use super::run::{FilterFailure, time_step};
@@ -185,26 +188,84 @@ pub fn mirror_state(g: &GaussianState) -> GaussianState {
     GaussianState { mean, cov }
 }
 
-/// One hypothesis in the axis frame.
-#[derive(Debug, Clone, Copy)]
+/// One side's components in the axis frame.
+#[derive(Debug, Clone)]
 struct Hypothesis {
-    state: GaussianState,
-    log_w: f64,
-    alive: bool,
-    innovation: Option<Innovation<1>>,
+    states: Vec<GaussianState>,
+    /// Initial log-weight plus the log-likelihoods so far, per component (`-inf` once a
+    /// component's filter failed).
+    log_w: Vec<f64>,
+    innovations: Vec<Option<Innovation<1>>>,
+}
+
+impl Hypothesis {
+    /// `ln sum_i w_i` of the side.
+    fn log_weight(&self) -> f64 {
+        let a = self.log_w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        if a == f64::NEG_INFINITY {
+            return a;
+        }
+        a + self.log_w.iter().map(|l| (l - a).exp()).sum::<f64>().ln()
+    }
+
+    fn alive(&self) -> bool {
+        self.log_w.iter().any(|l| l.is_finite())
+    }
+}
+
+/// How many range components each side runs (the range-parameterised bank of
+/// [`crate::tracking::bank`], per side), over which span, with which initial weights. One
+/// component (the default) is one Gaussian filter per side started from the scenario prior.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SideBankConfig {
+    /// Components per side (`>= 1`; default 1 through [`Default`] of `usize` is 0, so
+    /// [`SideBankConfig::single`] is the way to say one).
+    pub components: usize,
+    /// The range span (used for more than one component).
+    pub span: RangeSpan,
+    /// The initial weights within a side.
+    pub weights: InitialWeights,
+}
+
+impl SideBankConfig {
+    /// One Gaussian filter per side.
+    pub fn single() -> Self {
+        SideBankConfig {
+            components: 1,
+            ..Default::default()
+        }
+    }
 }
 
 /// Runs the two-hypothesis tracker of `filter` with `motion` over `obs` (time order) into
-/// `out` (cleared first; one [`SidePoint`] per observation). The first observation must
-/// carry a cone: it initiates both sides with `prior` (its range, speed and course
-/// deviations; the bearing deviation is the noise law's at the first cone). A hypothesis
-/// whose filter fails is dropped (weight zero); when both fail the run fails, naming the
-/// sample.
+/// `out` (cleared first; one [`SidePoint`] per observation), one Gaussian filter per side.
+/// The first observation must carry a cone: it initiates both sides with `prior` (its
+/// range, speed and course deviations; the bearing deviation is the noise law's at the
+/// first cone). A hypothesis whose filter fails is dropped (weight zero); when both fail
+/// the run fails, naming the sample.
 pub fn run_two_sided<F: Filter>(
     filter: &F,
     motion: &NearlyConstantVelocity,
     prior: &BearingPrior,
     noise: &ConeNoise,
+    obs: &[ConeObservation],
+    out: &mut Vec<SidePoint>,
+) -> std::result::Result<(), FilterFailure> {
+    run_two_sided_bank(filter, motion, prior, noise, &SideBankConfig::single(), obs, out)
+}
+
+/// [`run_two_sided`] with a range-parameterised bank on each side ([`SideBankConfig`]):
+/// the port components are [`crate::tracking::bank`]'s, started on `psi + beta_1`, the
+/// starboard ones their exact mirrors. Each component's weight is multiplied by its
+/// likelihood; a side's weight is the sum of its components'; each side's estimate is the
+/// MMSE merge of its components, and the merged estimate that of all. A component whose
+/// filter fails is dropped; when every component fails the run fails.
+pub fn run_two_sided_bank<F: Filter>(
+    filter: &F,
+    motion: &NearlyConstantVelocity,
+    prior: &BearingPrior,
+    noise: &ConeNoise,
+    config: &SideBankConfig,
     obs: &[ConeObservation],
     out: &mut Vec<SidePoint>,
 ) -> std::result::Result<(), FilterFailure> {
@@ -233,16 +294,30 @@ pub fn run_two_sided<F: Filter>(
         bearing_sd_rad: noise.sd_at(beta1),
         ..*prior
     };
-    // In the frame the first axis heads 0 and the acoustic centre is the origin.
-    let port0 = prior
-        .initiate(beta1, &Vector2::zeros())
-        .map_err(|e| fail(0, first.t_s, e))?;
-    let mut hyp = [port0, mirror_state(&port0)].map(|state| Hypothesis {
-        state,
-        log_w: 0.0,
-        alive: true,
-        innovation: None,
-    });
+    // In the frame the first axis heads 0 and the acoustic centre is the origin, so the
+    // port bearing is beta_1 itself.
+    let first_bearing = BearingModel::new(Vector2::zeros(), prior.bearing_sd_rad)
+        .map_err(|e| fail(0, first.t_s, e))?
+        .measurement(first.t_s, beta1);
+    let (states, log_w) = initial_mixture(
+        &prior,
+        &first_bearing,
+        config.components.max(1),
+        &config.span,
+        config.weights,
+    )
+    .map_err(|e| fail(0, first.t_s, e))?;
+    let port = Hypothesis {
+        innovations: vec![None; states.len()],
+        states,
+        // Each side starts with half the mass.
+        log_w: log_w.iter().map(|l| l - std::f64::consts::LN_2).collect(),
+    };
+    let starboard = Hypothesis {
+        states: port.states.iter().map(mirror_state).collect(),
+        ..port.clone()
+    };
+    let mut hyp = [port, starboard];
     out.push(point(&frame, first.t_s, &hyp));
     let mut t = first.t_s;
     for (k, o) in obs.iter().enumerate().skip(1) {
@@ -255,24 +330,29 @@ pub fn run_two_sided<F: Filter>(
             None => None,
         };
         let mut last_err = None;
-        for h in hyp.iter_mut().filter(|h| h.alive) {
-            match step(filter, motion, &h.state, dt, o.cone, model.as_ref()) {
-                Ok((state, innovation)) => {
-                    if let Some(i) = innovation {
-                        h.log_w -= 0.5 * (i.nis + i.cov[(0, 0)].ln());
-                    }
-                    h.state = state;
-                    h.innovation = innovation;
+        for h in hyp.iter_mut() {
+            for i in 0..h.states.len() {
+                if !h.log_w[i].is_finite() {
+                    continue;
                 }
-                Err(e) => {
-                    h.alive = false;
-                    last_err = Some(e);
+                match step(filter, motion, &h.states[i], dt, o.cone, model.as_ref()) {
+                    Ok((state, innovation)) => {
+                        if let Some(inn) = innovation {
+                            h.log_w[i] += log_likelihood(&inn);
+                        }
+                        h.states[i] = state;
+                        h.innovations[i] = innovation;
+                    }
+                    Err(e) => {
+                        h.log_w[i] = f64::NEG_INFINITY;
+                        last_err = Some(e);
+                    }
                 }
             }
         }
-        if hyp.iter().all(|h| !h.alive) {
+        if hyp.iter().all(|h| !h.alive()) {
             let e = last_err.unwrap_or_else(|| Error::NonFinite {
-                context: "two-sided tracker: both hypotheses lost".into(),
+                context: "two-sided tracker: every component lost".into(),
             });
             return Err(fail(k, o.t_s, e));
         }
@@ -304,32 +384,67 @@ fn step<F: Filter>(
     }
 }
 
-/// The weights, the merge and the world-frame states of the two hypotheses.
+/// A side's components with their weights relative to the side's total `l`.
+fn side_parts(h: &Hypothesis, l: f64) -> Vec<(f64, &GaussianState)> {
+    h.log_w
+        .iter()
+        .zip(&h.states)
+        .map(|(w, g)| (if l.is_finite() { (w - l).exp() } else { 0.0 }, g))
+        .collect()
+}
+
+/// The MMSE merge of weighted states (weights summing to one; zero weights skipped).
+fn merge(parts: &[(f64, &GaussianState)]) -> GaussianState {
+    let mut mean = StateVector::zeros();
+    for (w, g) in parts {
+        if *w > 0.0 {
+            mean += g.mean * *w;
+        }
+    }
+    let mut cov = Matrix4::zeros();
+    for (w, g) in parts {
+        if *w > 0.0 {
+            let d = g.mean - mean;
+            cov += (g.cov + d * d.transpose()) * *w;
+        }
+    }
+    GaussianState { mean, cov }
+}
+
+/// The weights, the merges and the world-frame states of the two hypotheses.
 fn point(frame: &AxisFrame, t_s: f64, hyp: &[Hypothesis; 2]) -> SidePoint {
     let [p, s] = hyp;
-    let p_starboard = match (p.alive, s.alive) {
-        (true, true) => 1.0 / (1.0 + (p.log_w - s.log_w).exp()),
+    let (lp, ls) = (p.log_weight(), s.log_weight());
+    let p_starboard = match (lp.is_finite(), ls.is_finite()) {
+        (true, true) => 1.0 / (1.0 + (lp - ls).exp()),
         (true, false) => 0.0,
         _ => 1.0,
     };
-    let w = [1.0 - p_starboard, p_starboard];
-    let mean = hyp[0].state.mean * w[0] + hyp[1].state.mean * w[1];
-    let mut cov = Matrix4::zeros();
-    for (h, &wi) in hyp.iter().zip(&w) {
-        if wi > 0.0 {
-            let d = h.state.mean - mean;
-            cov += (h.state.cov + d * d.transpose()) * wi;
-        }
-    }
-    let merged = GaussianState { mean, cov };
+    // Within a side: weights relative to the side's total; overall: times the side's.
+    let (pp, sp) = (side_parts(p, lp), side_parts(s, ls));
+    let port = if lp.is_finite() { merge(&pp) } else { p.states[0] };
+    let starboard = if ls.is_finite() { merge(&sp) } else { s.states[0] };
+    let all: Vec<(f64, &GaussianState)> = pp
+        .iter()
+        .map(|(w, g)| (w * (1.0 - p_starboard), *g))
+        .chain(sp.iter().map(|(w, g)| (w * p_starboard, *g)))
+        .collect();
+    let merged = merge(&all);
+    // The innovation of the likelier side's heaviest component.
     let likelier = if p_starboard > 0.5 { s } else { p };
+    let best = likelier
+        .log_w
+        .iter()
+        .enumerate()
+        .fold((0, f64::NEG_INFINITY), |b, (i, &l)| if l > b.1 { (i, l) } else { b })
+        .0;
     SidePoint {
         t_s,
         merged: frame.to_world(&merged),
-        port: frame.to_world(&p.state),
-        starboard: frame.to_world(&s.state),
+        port: frame.to_world(&port),
+        starboard: frame.to_world(&starboard),
         p_starboard,
-        innovation: likelier.innovation,
+        innovation: likelier.innovations[best],
     }
 }
 
