@@ -157,3 +157,26 @@ fn line_array_keys_are_validated() {
     let e = en.evaluate_cones(&d, "pf", ArrayPoseModel::Cable).unwrap_err().to_string();
     assert!(e.contains("ekf, ukf, ckf"), "{e}");
 }
+
+/// The resolution figure: on `paper-line-array.toml`, 1000 runs, the cable model,
+/// the range-parameterised two-hypothesis banks resolve the true side in at least 99 % of
+/// runs by the end (measured: RP-UKF 99.9 %, RP-EKF 99.3 %; README, *Towed line arrays*),
+/// and the median time to resolution is within four samples of the turn's end (16 min).
+/// Deterministic (seed 1); the 99 % is the requirement, not a fitted tolerance.
+#[test]
+fn the_banks_resolve_the_true_side_in_99_percent_of_1000_runs() {
+    let e = Engagement::from_scenario(&scenario()).unwrap();
+    let spec = ConeStudySpec {
+        seed: 1,
+        runs: 0..1000,
+        filters: vec!["rpekf".into(), "rpukf".into()],
+        models: vec![ArrayPoseModel::Cable],
+    };
+    let s = run_cone_study(&e, &spec).unwrap();
+    for p in &s.pairs {
+        let (right, _, _) = p.verdicts();
+        assert!(right >= 990, "{}: {right} of 1000", p.filter);
+        let med = p.resolution_quantile(0.5).unwrap();
+        assert!((16..=20).contains(&med), "{}: median at sample {med}", p.filter);
+    }
+}

@@ -22,7 +22,7 @@ pub struct McArgs {
     /// Study seed: run i draws from ChaCha8 keyed by the seed, stream i.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    #[arg(long, default_value = "ekf,ukf,gsckf", help = tracker_list_help("Filters, comma-separated", ""))]
+    #[arg(long, default_value = DEFAULT_FILTERS, help = tracker_list_help("Filters, comma-separated", ""))]
     filters: String,
     /// Sensor-position models, comma-separated (ship, wake, cable).
     #[arg(long, default_value = "ship,wake,cable")]
@@ -85,10 +85,76 @@ pub fn finish_study(command: &str, out: &Path, report: &StudyReport) -> anyhow::
     Ok(())
 }
 
+/// The default `--filters` (the bearing study's).
+const DEFAULT_FILTERS: &str = "ekf,ukf,gsckf";
+
+/// `mc` on a line-array scenario: the two-hypothesis trackers on conical angles
+/// (`montecarlo::cones`), its table on standard output, `line_array_summary.csv` and
+/// `line_array_p_true.csv` in `--out`.
+fn run_line_array(a: &McArgs, sc: &towed_tma::scenario::Scenario) -> anyhow::Result<()> {
+    use towed_tma::engagement::line_array::CONE_FILTERS;
+    use towed_tma::montecarlo::cones;
+    let filters: Vec<String> = if a.filters == DEFAULT_FILTERS {
+        let f = "ekf,ukf,rpekf,rpukf";
+        eprintln!(
+            "mc: line-array scenario: running the line-array trackers {f} (the default \
+             --filters {DEFAULT_FILTERS} is for bearings)"
+        );
+        f.split(',').map(String::from).collect()
+    } else {
+        let f = registry::parse_tracker_list(&a.filters, "--filters")?;
+        if let Some(bad) = f.iter().find(|n| !CONE_FILTERS.contains(&n.as_str())) {
+            return Err(bad_flag(
+                "--filters",
+                format!(
+                    "'{bad}' cannot run on conical angles (line-array trackers: {})",
+                    CONE_FILTERS.join(", ")
+                ),
+            )
+            .into());
+        }
+        f
+    };
+    let models = towed_tma::sensor::parse_array_models(&a.sensors, "--sensors")?;
+    if a.plan || a.shard.is_some() {
+        return Err(bad_flag(
+            if a.plan { "--plan" } else { "--shard" },
+            "is not available for a line-array scenario",
+        )
+        .into());
+    }
+    let engagement = Engagement::from_scenario(sc)?;
+    montecarlo::prepare_out_dir(&a.out)?;
+    let spec = cones::ConeStudySpec {
+        seed: a.seed,
+        runs: 0..a.runs,
+        filters,
+        models,
+    };
+    let study = match a.threads {
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map_err(|e| anyhow::anyhow!("mc: cannot start {n} threads: {e}"))?
+            .install(|| cones::run_cone_study(&engagement, &spec))?,
+        None => cones::run_cone_study(&engagement, &spec)?,
+    };
+    cones::write_cone_study(&a.out, &study)?;
+    print!("{}", cones::cone_summary_table(&study));
+    note_wrote("mc", &a.out);
+    Ok(())
+}
+
 /// Runs `mc`. Every flag is validated before any file is touched.
 pub fn run(a: &McArgs) -> anyhow::Result<()> {
     let filters = registry::parse_tracker_list(&a.filters, "--filters")?;
-    let sensors = towed_tma::sensor::parse_models(&a.sensors, "--sensors")?;
+    // `compass` is a line-array model: accepted here, refused below for bearings.
+    let sensors = towed_tma::sensor::parse_models(&a.sensors, "--sensors");
+    if let Err(e) = &sensors {
+        if towed_tma::sensor::parse_array_models(&a.sensors, "--sensors").is_err() {
+            return Err(e.clone().into());
+        }
+    }
     if a.runs == 0 {
         return Err(bad_flag("--runs", "must be at least 1").into());
     }
@@ -103,6 +169,16 @@ pub fn run(a: &McArgs) -> anyhow::Result<()> {
         None => 0..a.runs,
     };
     let sc = a.scenario.load()?;
+    if sc.sensor_spec().is_ok_and(|s| s.is_line_array()) {
+        return run_line_array(a, &sc);
+    }
+    let sensors = sensors.map_err(|_| {
+        bad_flag(
+            "--sensors",
+            "'compass' is a line-array model (the scenario measures bearings; allowed: ship, \
+             wake, cable)",
+        )
+    })?;
     let engagement = Engagement::from_scenario(&sc)?;
     montecarlo::prepare_out_dir(&a.out)?;
     let spec = StudySpec {

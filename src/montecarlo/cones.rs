@@ -361,3 +361,31 @@ pub fn cone_summary_table(s: &ConeStudy) -> String {
     }
     out
 }
+
+/// The mean posterior of the true side per sample, per pair: `t_s` then one column
+/// `p_true_<filter>_<sensor>` per pair.
+pub fn cone_p_true_csv(s: &ConeStudy) -> String {
+    let mut out = String::from("t_s");
+    for p in &s.pairs {
+        out.push_str(&format!(",p_true_{}_{}", p.filter, p.model.name()));
+    }
+    out.push('\n');
+    let means: Vec<Vec<f64>> = s.pairs.iter().map(ConePair::mean_p_true).collect();
+    for (k, t) in s.times.iter().enumerate() {
+        out.push_str(&format!("{t}"));
+        for m in &means {
+            out.push_str(&format!(",{}", m[k]));
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// Writes `line_array_summary.csv` ([`cone_summary_csv`]) and `line_array_p_true.csv`
+/// ([`cone_p_true_csv`]) into `dir`, each whole or not at all.
+pub fn write_cone_study(dir: &std::path::Path, s: &ConeStudy) -> Result<()> {
+    super::prepare_out_dir(dir)?;
+    crate::csvio::write_atomic(&dir.join("line_array_summary.csv"), cone_summary_csv(s).as_bytes())?;
+    crate::csvio::write_atomic(&dir.join("line_array_p_true.csv"), cone_p_true_csv(s).as_bytes())?;
+    Ok(())
+}
