@@ -306,3 +306,52 @@ pub fn measure_csv<R>(e: &Engagement, draw: &RunDraw<R>, with_sensor: bool) -> S
     }
     out
 }
+
+/// The conical angles of one run of a line-array scenario, as `measure` writes them:
+/// `t_s,cone_deg` (degrees in `[0, 180]`), the ship position, the truth state, the true
+/// array position and `true_array_heading_deg` (the true array's heading, nautical degrees
+/// in (-180, 180]); with `with_sensor`, also `sensor_x_m,sensor_y_m,array_heading_deg` (the
+/// true pose again, which `track --cones` then uses). A sample in an endfire blind sector
+/// has no cone and no row.
+pub fn measure_cones_csv<R>(
+    e: &Engagement,
+    draw: &RunDraw<R>,
+    with_sensor: bool,
+) -> crate::Result<String> {
+    let cones = e.cones_of(draw)?;
+    let mut out = String::from(
+        "t_s,cone_deg,ship_x_m,ship_y_m,true_x_m,true_y_m,true_vx_mps,true_vy_mps,\
+         true_sensor_x_m,true_sensor_y_m,true_array_heading_deg",
+    );
+    if with_sensor {
+        out.push_str(",sensor_x_m,sensor_y_m,array_heading_deg");
+    }
+    out.push('\n');
+    let ship = e.geometry.poses(SensorModel::Ship);
+    for (k, sp) in ship.iter().enumerate() {
+        let Some(cone) = cones[k] else { continue };
+        let x = &draw.truth[k];
+        let p = &e.geometry.truth[k];
+        let heading = units::math_rad_to_nautical_deg_180(p.heading);
+        let mut vals = vec![
+            e.times[k],
+            units::rad_to_deg(cone),
+            sp.position.x,
+            sp.position.y,
+            x[0],
+            x[1],
+            x[2],
+            x[3],
+            p.position.x,
+            p.position.y,
+            heading,
+        ];
+        if with_sensor {
+            vals.extend([p.position.x, p.position.y, heading]);
+        }
+        let row: Vec<String> = vals.iter().map(|v| fmt_f64(*v)).collect();
+        out.push_str(&row.join(","));
+        out.push('\n');
+    }
+    Ok(out)
+}

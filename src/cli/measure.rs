@@ -31,6 +31,12 @@ pub fn run(a: &MeasureArgs) -> anyhow::Result<()> {
     let sc = a.scenario.load()?;
     let e = Engagement::from_scenario(&sc)?;
     let draw = e.draw_run(a.seed, a.run)?;
+    if e.line_array.is_some() {
+        // A line array measures conical angles (docs/tracking.md, *Towed line arrays*).
+        return a
+            .out
+            .write(&recorded::measure_cones_csv(&e, &draw, a.with_sensor)?);
+    }
     a.out
         .write(&recorded::measure_csv(&e, &draw, a.with_sensor))
 }
