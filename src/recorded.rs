@@ -17,6 +17,15 @@ use crate::ship::{NavTrack, Trajectory};
 use crate::tracking::{BearingModel, RunStream, TrackContext, TrackPoint, Tracker};
 use crate::units;
 
+pub mod cones;
+
+/// True when the CSV header (the first line that is not a `#` comment) has column `col`.
+fn header_has(text: &str, col: &str) -> bool {
+    text.lines()
+        .find(|l| !l.trim_start().starts_with('#'))
+        .is_some_and(|h| h.split(',').any(|c| c.trim() == col))
+}
+
 /// A recorded bearing sequence.
 #[derive(Debug, Clone)]
 pub struct RecordedBearings {
@@ -35,6 +44,14 @@ pub struct RecordedBearings {
 impl RecordedBearings {
     /// Parses CSV text; every error names the file, the line and the column.
     pub fn parse(text: &str, name: &str) -> Result<RecordedBearings> {
+        if header_has(text, "cone_deg") && !header_has(text, "bearing_deg") {
+            return Err(Error::csv(
+                name,
+                1,
+                "header",
+                "this is a line-array file (cone_deg, no bearing_deg): give it to --cones",
+            ));
+        }
         let t = NumericTable::parse(
             text,
             name,

@@ -12,3 +12,4 @@ pub mod plot;
 pub mod simulate;
 pub mod steady;
 pub mod track;
+pub mod track_cones;

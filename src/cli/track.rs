@@ -15,8 +15,12 @@ use super::common::{CsvOutArg, ScenarioArg, SensorArg, positive_f64, tracker_nam
 #[derive(Args, Debug)]
 pub struct TrackArgs {
     /// Bearings CSV.
+    #[arg(long, value_name = "FILE", required_unless_present = "cones", conflicts_with = "cones")]
+    bearings: Option<PathBuf>,
+    /// Conical angles of a line array (t_s,cone_deg; optional array_heading_deg,
+    /// sensor_x_m,sensor_y_m): the two-hypothesis tracker, with p_side and the mirror estimate.
     #[arg(long, value_name = "FILE")]
-    bearings: PathBuf,
+    cones: Option<PathBuf>,
     #[command(flatten)]
     scenario: ScenarioArg,
     /// Filter.
@@ -38,7 +42,15 @@ pub struct TrackArgs {
 /// Runs `track`: reads --bearings, runs the filter and writes the estimates to --out.
 pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
     let sc = a.scenario.load()?;
-    let input = RecordedBearings::from_path(&a.bearings)?;
+    if let Some(c) = &a.cones {
+        let given = a.filter != "gsckf";
+        let model = a.sensor.and_then(SensorArg::model);
+        return super::track_cones::run(&sc, c, &a.filter, given, model, &a.out);
+    }
+    let Some(bearings) = &a.bearings else {
+        return Err(super::common::bad_flag("--bearings", "give --bearings FILE or --cones FILE").into());
+    };
+    let input = RecordedBearings::from_path(bearings)?;
     let sensor = match a.sensor.map(SensorArg::model) {
         Some(Some(m)) => SensorChoice::Model(m),
         Some(None) => SensorChoice::Recorded,

@@ -1,0 +1,42 @@
+//! `towed-tma track --cones FILE`: the two-hypothesis line-array tracker on recorded
+//! conical angles (docs/tracking.md, *Towed line arrays*), in a file of its own beside
+//! `track`'s bearing path.
+
+use std::path::Path;
+
+use towed_tma::recorded::cones::{RecordedCones, cone_poses, track_cones, track_cones_csv};
+use towed_tma::scenario::Scenario;
+use towed_tma::sensor::{ArrayPoseModel, SensorModel};
+
+use super::common::CsvOutArg;
+
+/// Runs `track --cones`: the file's recorded columns where it has them, else `model` (a
+/// bearing `--sensor`; default cable) along the scenario's ship. The default bearing
+/// filter (`gsckf`) does not run on cones: the two-hypothesis RP-UKF is used instead, said
+/// on standard error.
+pub fn run(
+    sc: &Scenario,
+    path: &Path,
+    filter: &str,
+    filter_given: bool,
+    model: Option<SensorModel>,
+    out: &CsvOutArg,
+) -> anyhow::Result<()> {
+    let input = RecordedCones::from_path(path)?;
+    let model = match model.unwrap_or(SensorModel::Cable) {
+        SensorModel::Ship => ArrayPoseModel::Ship,
+        SensorModel::Wake => ArrayPoseModel::Wake,
+        SensorModel::Cable => ArrayPoseModel::Cable,
+    };
+    let filter = if filter_given { filter } else { "rpukf" };
+    let points = track_cones(sc, &input, filter, model)?;
+    let poses = cone_poses(sc, &input, model)?;
+    out.write(&track_cones_csv(&points, &poses))?;
+    let pos = if input.sensor.is_some() { "the recorded sensor_x_m,sensor_y_m columns".to_string() } else { format!("the {} model", model.name()) };
+    let head = if input.heading.is_some() { "the recorded array_heading_deg column".to_string() } else { format!("the {} model", model.name()) };
+    eprintln!(
+        "track: two-hypothesis {filter} on conical angles; array position from {pos}, heading \
+         from {head}; p_side is the probability of the starboard hypothesis"
+    );
+    Ok(())
+}

@@ -1,0 +1,211 @@
+//! Tracking recorded conical angles of a line array (`towed-tma track --cones`).
+//!
+//! Input CSV: `t_s,cone_deg` (degrees in `[0, 180]`), optionally `array_heading_deg` (the
+//! measured array heading, nautical degrees in `[-360, 360]`) and `sensor_x_m,sensor_y_m`
+//! (the measured array position); what the file lacks comes from the scenario's array-pose
+//! model along the scenario's ship track. Output: `track`'s contract columns for the merged
+//! estimate, then `p_side` (the posterior probability of the starboard hypothesis) and the
+//! mirror (less probable) hypothesis's `mirror_x_m,mirror_y_m,mirror_vx_mps,mirror_vy_mps`.
+
+use nalgebra::Vector2;
+
+use crate::csvio::{NumericTable, fmt_f64};
+use crate::engagement::{Engagement, scenario_prior};
+use crate::error::{Error, Result};
+use crate::scenario::Scenario;
+use crate::sensor::{ArrayPoseModel, SensorPose, model_poses};
+use crate::tracking::ambiguity::{ConeObservation, SidePoint, run_two_sided, run_two_sided_bank};
+use crate::units;
+
+/// A recorded conical-angle sequence.
+#[derive(Debug, Clone)]
+pub struct RecordedCones {
+    /// File name, for messages.
+    pub name: String,
+    /// Times, s (strictly increasing).
+    pub t: Vec<f64>,
+    /// Cones, rad in `[0, pi]`.
+    pub cone: Vec<f64>,
+    /// Measured array headings, mathematical radians, when given.
+    pub heading: Option<Vec<f64>>,
+    /// Measured array positions, when given.
+    pub sensor: Option<Vec<Vector2<f64>>>,
+}
+
+impl RecordedCones {
+    /// Parses CSV text; every error names the file, the line and the column. A bearings
+    /// file (`bearing_deg` and no `cone_deg`) is refused with a pointer to `--bearings`.
+    pub fn parse(text: &str, name: &str) -> Result<RecordedCones> {
+        if super::header_has(text, "bearing_deg") && !super::header_has(text, "cone_deg") {
+            return Err(Error::csv(
+                name,
+                1,
+                "header",
+                "this is a bearings file (bearing_deg, no cone_deg): give it to --bearings",
+            ));
+        }
+        let t = NumericTable::parse(
+            text,
+            name,
+            &["t_s", "cone_deg"],
+            &["array_heading_deg", "sensor_x_m", "sensor_y_m"],
+        )?;
+        if t.has("sensor_x_m") != t.has("sensor_y_m") {
+            let (have, missing) = if t.has("sensor_x_m") {
+                ("sensor_x_m", "sensor_y_m")
+            } else {
+                ("sensor_y_m", "sensor_x_m")
+            };
+            return Err(Error::csv(
+                name,
+                1,
+                "header",
+                format!("column '{have}' needs its partner '{missing}'"),
+            ));
+        }
+        t.check_increasing("t_s")?;
+        t.check_range("cone_deg", 0.0, 180.0, "degrees")?;
+        if t.has("array_heading_deg") {
+            t.check_range("array_heading_deg", -360.0, 360.0, "degrees")?;
+        }
+        Ok(RecordedCones {
+            name: name.to_string(),
+            t: t.column("t_s").to_vec(),
+            cone: t.column("cone_deg").iter().map(|d| units::deg_to_rad(*d)).collect(),
+            heading: t.has("array_heading_deg").then(|| {
+                t.column("array_heading_deg")
+                    .iter()
+                    .map(|&d| units::nautical_deg_to_math_rad(d))
+                    .collect()
+            }),
+            sensor: t.has("sensor_x_m").then(|| {
+                (0..t.rows())
+                    .map(|r| Vector2::new(t.get(r, "sensor_x_m"), t.get(r, "sensor_y_m")))
+                    .collect()
+            }),
+        })
+    }
+
+    /// Reads a file.
+    pub fn from_path(path: &std::path::Path) -> Result<RecordedCones> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, &e))?;
+        RecordedCones::parse(&text, &path.display().to_string())
+    }
+}
+
+/// The poses `track --cones` uses: the recorded position and heading columns where the
+/// file has them, the scenario's `model` along its ship track for the rest (`compass` is
+/// `cable` here: a recorded heading is the compass).
+pub fn cone_poses(sc: &Scenario, input: &RecordedCones, model: ArrayPoseModel) -> Result<Vec<SensorPose>> {
+    let need_model = input.sensor.is_none() || input.heading.is_none();
+    let base = if need_model {
+        let ship = sc.trajectory()?;
+        model_poses(
+            model.position_model(),
+            sc.sensor_spec()?.mount,
+            &sc.tracker_chain_model(),
+            ship.as_ref(),
+            &input.t,
+            &sc.integrator_settings(),
+        )?
+    } else {
+        Vec::new()
+    };
+    Ok((0..input.t.len())
+        .map(|k| SensorPose {
+            t: input.t[k],
+            position: input.sensor.as_ref().map_or_else(|| base[k].position, |s| s[k]),
+            heading: input.heading.as_ref().map_or_else(|| base[k].heading, |h| h[k]),
+        })
+        .collect())
+}
+
+/// Runs the line-array tracker `filter` (`ekf`, `ukf`, `ckf`, `rpekf`, `rpukf`) on recorded
+/// cones from the scenario's prior; the poses from [`cone_poses`].
+pub fn track_cones(
+    sc: &Scenario,
+    input: &RecordedCones,
+    filter: &str,
+    model: ArrayPoseModel,
+) -> Result<Vec<SidePoint>> {
+    let e = Engagement::from_scenario(sc)?;
+    let la = e.line_array_setup()?;
+    let poses = cone_poses(sc, input, model)?;
+    let obs: Vec<ConeObservation> = poses
+        .iter()
+        .zip(&input.cone)
+        .map(|(p, c)| ConeObservation {
+            t_s: p.t,
+            pose: *p,
+            cone: Some(*c),
+        })
+        .collect();
+    let prior = scenario_prior(sc)?;
+    let f = &e.filters;
+    let m = &e.filter_motion;
+    let mut out = Vec::new();
+    let r = match filter {
+        "ekf" => run_two_sided(&f.ekf, m, &prior, &la.noise, &obs, &mut out),
+        "ukf" => run_two_sided(&f.ukf, m, &prior, &la.noise, &obs, &mut out),
+        "ckf" => run_two_sided(&f.ckf, m, &prior, &la.noise, &obs, &mut out),
+        "rpekf" => run_two_sided_bank(&f.ekf, m, &prior, &la.noise, &la.bank, &obs, &mut out),
+        "rpukf" => run_two_sided_bank(&f.ukf, m, &prior, &la.noise, &la.bank, &obs, &mut out),
+        other => {
+            return Err(Error::invalid(
+                "command line",
+                "--filter",
+                format!(
+                    "'{other}' cannot run on conical angles (line-array trackers: {})",
+                    crate::engagement::line_array::CONE_FILTERS.join(", ")
+                ),
+            ));
+        }
+    };
+    r.map_err(Error::from)?;
+    Ok(out)
+}
+
+/// Renders a two-hypothesis track: `track`'s contract columns for the merged estimate
+/// (range and bearing from the array position used), then `sensor_x_m,sensor_y_m,
+/// array_heading_deg,nis,p_side,mirror_x_m,mirror_y_m,mirror_vx_mps,mirror_vy_mps` (the
+/// mirror is the less probable hypothesis).
+pub fn track_cones_csv(points: &[SidePoint], poses: &[SensorPose]) -> String {
+    let mut out = super::TRACK_COLUMNS.join(",");
+    out.push_str(",sensor_x_m,sensor_y_m,array_heading_deg,nis,p_side,mirror_x_m,mirror_y_m,mirror_vx_mps,mirror_vy_mps\n");
+    for (p, s) in points.iter().zip(poses) {
+        let m = &p.merged.mean;
+        let c = &p.merged.cov;
+        let d = Vector2::new(m[0], m[1]) - s.position;
+        let ghost = if p.p_starboard > 0.5 { &p.port } else { &p.starboard };
+        let vals = [
+            p.t_s,
+            m[0],
+            m[1],
+            m[2],
+            m[3],
+            c[(0, 0)].sqrt(),
+            c[(1, 1)].sqrt(),
+            d.norm(),
+            units::math_rad_to_nautical_deg(d.y.atan2(d.x)),
+            units::math_rad_to_nautical_deg(m[3].atan2(m[2])),
+            units::mps_to_knots(m[2].hypot(m[3])),
+            s.position.x,
+            s.position.y,
+            units::math_rad_to_nautical_deg_180(s.heading),
+        ];
+        let mut row: Vec<String> = vals.iter().map(|v| fmt_f64(*v)).collect();
+        row.push(p.innovation.map_or(String::new(), |i| fmt_f64(i.nis)));
+        for v in [
+            p.p_starboard,
+            ghost.mean[0],
+            ghost.mean[1],
+            ghost.mean[2],
+            ghost.mean[3],
+        ] {
+            row.push(fmt_f64(v));
+        }
+        out.push_str(&row.join(","));
+        out.push('\n');
+    }
+    out
+}
