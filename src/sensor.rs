@@ -227,13 +227,14 @@ pub fn line_of_sight(pose: &SensorPose, target: &Vector2<f64>) -> Vector2<f64> {
 
 /// The conical angle `beta` in `[0, pi]` between an array axis `axis` (unit) and a line of
 /// sight `los` (any length): `cos beta = axis . los / |los|`, computed as
-/// `atan2(|axis x los|, axis . los)`, which is accurate at endfire and broadside alike (an
-/// arc cosine loses half the digits near 0 and pi).
+/// `atan2(|axis x los|, axis . los)` (the crate's fast `atan2`, within 2 ulp of the C
+/// library's), which is accurate at endfire and broadside alike (an arc cosine loses half
+/// the digits near 0 and pi).
 #[inline]
 pub fn conical_angle(axis: &Vector2<f64>, los: &Vector2<f64>) -> f64 {
     let cross = axis.x * los.y - axis.y * los.x;
     let dot = axis.x * los.x + axis.y * los.y;
-    cross.abs().atan2(dot)
+    crate::fastmath::atan2(cross.abs(), dot)
 }
 
 /// The array-pose models a line-array tracker can be given: where the array is *and which

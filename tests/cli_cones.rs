@@ -9,7 +9,11 @@ fn bin() -> &'static str {
 }
 
 fn scenario() -> String {
-    concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/paper-line-array.toml").to_string()
+    concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/paper-line-array.toml"
+    )
+    .to_string()
 }
 
 fn tmp(name: &str) -> PathBuf {
@@ -99,16 +103,27 @@ fn bad_cone_files_are_refused() {
         .lines()
         .map(|l| l.split(',').map(String::from).collect())
         .collect();
-    let h = rows[0].iter().position(|c| c == "array_heading_deg").unwrap();
+    let h = rows[0]
+        .iter()
+        .position(|c| c == "array_heading_deg")
+        .unwrap();
     let mut bad = rows.clone();
     bad[2][1] = "180.5".into();
     let f = tmp("bad-cone.csv");
     std::fs::write(&f, join(&bad)).unwrap();
-    refused(&f, "--cones", "line 3: cone_deg: 180.5 is outside the allowed range [0, 180]");
+    refused(
+        &f,
+        "--cones",
+        "line 3: cone_deg: 180.5 is outside the allowed range [0, 180]",
+    );
     rows[2][h] = "-400".into();
     let f = tmp("bad-heading.csv");
     std::fs::write(&f, join(&rows)).unwrap();
-    refused(&f, "--cones", "line 3: array_heading_deg: -400 is outside the allowed range");
+    refused(
+        &f,
+        "--cones",
+        "line 3: array_heading_deg: -400 is outside the allowed range",
+    );
 }
 
 fn join(rows: &[Vec<String>]) -> String {

@@ -13,7 +13,10 @@ use towed_tma::tracking::branch_bearings;
 use towed_tma::units;
 
 fn scenario() -> Scenario {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/paper-line-array.toml");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/paper-line-array.toml"
+    );
     Scenario::from_path(std::path::Path::new(path)).unwrap()
 }
 
@@ -23,7 +26,10 @@ fn with_sensor(extra: &str) -> towed_tma::Result<Scenario> {
         "/scenarios/paper-line-array.toml"
     ))
     .unwrap();
-    let text = text.replace("heading_bias_deg = 0.0\n", &format!("heading_bias_deg = 0.0\n{extra}\n"));
+    let text = text.replace(
+        "heading_bias_deg = 0.0\n",
+        &format!("heading_bias_deg = 0.0\n{extra}\n"),
+    );
     Scenario::from_toml_str(&text, "test.toml")
 }
 
@@ -38,7 +44,11 @@ fn cable_beats_wake_beats_ship() {
         seed: 1,
         runs: 0..300,
         filters: vec!["ekf".into(), "ukf".into()],
-        models: vec![ArrayPoseModel::Ship, ArrayPoseModel::Wake, ArrayPoseModel::Cable],
+        models: vec![
+            ArrayPoseModel::Ship,
+            ArrayPoseModel::Wake,
+            ArrayPoseModel::Cable,
+        ],
     };
     let s = run_cone_study(&e, &spec).unwrap();
     for f in ["ekf", "ukf"] {
@@ -83,7 +93,9 @@ fn a_heading_bias_biases_both_branches() {
     // when the compass is added.
     let d = e.draw_run(1, 3).unwrap();
     let before = e.evaluate_cones(&d, "ekf", ArrayPoseModel::Cable).unwrap();
-    let _ = e.evaluate_cones(&d, "ekf", ArrayPoseModel::Compass).unwrap();
+    let _ = e
+        .evaluate_cones(&d, "ekf", ArrayPoseModel::Compass)
+        .unwrap();
     let after = e.evaluate_cones(&d, "ekf", ArrayPoseModel::Cable).unwrap();
     assert_eq!(before.points, after.points);
 }
@@ -104,13 +116,21 @@ fn no_run_resolves_before_the_turn() {
     for run in 0..20 {
         let d = e.draw_run(7, run).unwrap();
         for f in ["ekf", "ukf", "ckf"] {
-            for m in [ArrayPoseModel::Ship, ArrayPoseModel::Wake, ArrayPoseModel::Cable] {
+            for m in [
+                ArrayPoseModel::Ship,
+                ArrayPoseModel::Wake,
+                ArrayPoseModel::Cable,
+            ] {
                 let o = e.evaluate_cones(&d, f, m).unwrap();
                 for p in &o.points[..=12] {
                     if f == "ekf" {
                         assert_eq!(p.p_starboard, 0.5, "{f}/{} run {run}", m.name());
                     } else {
-                        assert!((p.p_starboard - 0.5).abs() < 1e-10, "{f}/{} run {run}", m.name());
+                        assert!(
+                            (p.p_starboard - 0.5).abs() < 1e-10,
+                            "{f}/{} run {run}",
+                            m.name()
+                        );
                     }
                 }
             }
@@ -138,8 +158,13 @@ fn line_array_keys_are_validated() {
             .filter(|l| !l.starts_with(key))
             .collect::<Vec<_>>()
             .join("\n")
-            .replace("measurement = \"line_array\"", &format!("measurement = \"line_array\"\n{line}"));
-        let e = Scenario::from_toml_str(&text, "t.toml").unwrap_err().to_string();
+            .replace(
+                "measurement = \"line_array\"",
+                &format!("measurement = \"line_array\"\n{line}"),
+            );
+        let e = Scenario::from_toml_str(&text, "t.toml")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains(&format!("sensor.{field}")), "{e}");
     }
     // A line-array key on a bearing sensor is refused, naming it.
@@ -147,14 +172,24 @@ fn line_array_keys_are_validated() {
         "bearing_sigma_deg = 1.5",
         "bearing_sigma_deg = 1.5\nendfire_cap_deg = 12.0",
     );
-    let e = Scenario::from_toml_str(&paper, "p.toml").unwrap_err().to_string();
-    assert!(e.contains("sensor.endfire_cap_deg") && e.contains("line_array"), "{e}");
-    let e = with_sensor("cone_noise = \"sine\"").unwrap_err().to_string();
+    let e = Scenario::from_toml_str(&paper, "p.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("sensor.endfire_cap_deg") && e.contains("line_array"),
+        "{e}"
+    );
+    let e = with_sensor("cone_noise = \"sine\"")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("cone_noise") || e.contains("sine"), "{e}");
     // A bearing-only tracker on a line-array scenario is refused with the allowed list.
     let en = Engagement::from_scenario(&scenario()).unwrap();
     let d = en.draw_run(1, 0).unwrap();
-    let e = en.evaluate_cones(&d, "pf", ArrayPoseModel::Cable).unwrap_err().to_string();
+    let e = en
+        .evaluate_cones(&d, "pf", ArrayPoseModel::Cable)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("ekf, ukf, ckf"), "{e}");
 }
 
@@ -177,6 +212,10 @@ fn the_banks_resolve_the_true_side_in_99_percent_of_1000_runs() {
         let (right, _, _) = p.verdicts();
         assert!(right >= 990, "{}: {right} of 1000", p.filter);
         let med = p.resolution_quantile(0.5).unwrap();
-        assert!((16..=20).contains(&med), "{}: median at sample {med}", p.filter);
+        assert!(
+            (16..=20).contains(&med),
+            "{}: median at sample {med}",
+            p.filter
+        );
     }
 }

@@ -15,7 +15,12 @@ use super::common::{CsvOutArg, ScenarioArg, SensorArg, positive_f64, tracker_nam
 #[derive(Args, Debug)]
 pub struct TrackArgs {
     /// Bearings CSV.
-    #[arg(long, value_name = "FILE", required_unless_present = "cones", conflicts_with = "cones")]
+    #[arg(
+        long,
+        value_name = "FILE",
+        required_unless_present = "cones",
+        conflicts_with = "cones"
+    )]
     bearings: Option<PathBuf>,
     /// Conical angles of a line array (t_s,cone_deg; optional array_heading_deg,
     /// sensor_x_m,sensor_y_m): the two-hypothesis tracker, with p_side and the mirror estimate.
@@ -48,7 +53,9 @@ pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
         return super::track_cones::run(&sc, c, &a.filter, given, model, &a.out);
     }
     let Some(bearings) = &a.bearings else {
-        return Err(super::common::bad_flag("--bearings", "give --bearings FILE or --cones FILE").into());
+        return Err(
+            super::common::bad_flag("--bearings", "give --bearings FILE or --cones FILE").into(),
+        );
     };
     let input = RecordedBearings::from_path(bearings)?;
     let sensor = match a.sensor.map(SensorArg::model) {

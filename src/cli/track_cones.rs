@@ -32,8 +32,16 @@ pub fn run(
     let points = track_cones(sc, &input, filter, model)?;
     let poses = cone_poses(sc, &input, model)?;
     out.write(&track_cones_csv(&points, &poses))?;
-    let pos = if input.sensor.is_some() { "the recorded sensor_x_m,sensor_y_m columns".to_string() } else { format!("the {} model", model.name()) };
-    let head = if input.heading.is_some() { "the recorded array_heading_deg column".to_string() } else { format!("the {} model", model.name()) };
+    let pos = if input.sensor.is_some() {
+        "the recorded sensor_x_m,sensor_y_m columns".to_string()
+    } else {
+        format!("the {} model", model.name())
+    };
+    let head = if input.heading.is_some() {
+        "the recorded array_heading_deg column".to_string()
+    } else {
+        format!("the {} model", model.name())
+    };
     eprintln!(
         "track: two-hypothesis {filter} on conical angles; array position from {pos}, heading \
          from {head}; p_side is the probability of the starboard hypothesis"

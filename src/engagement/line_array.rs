@@ -77,7 +77,8 @@ impl LineArraySetup {
 
     /// True when a cone `beta` lies in an endfire blind sector.
     pub fn blind(&self, beta: f64) -> bool {
-        self.blind_rad > 0.0 && (beta < self.blind_rad || beta > std::f64::consts::PI - self.blind_rad)
+        self.blind_rad > 0.0
+            && (beta < self.blind_rad || beta > std::f64::consts::PI - self.blind_rad)
     }
 }
 
@@ -106,7 +107,10 @@ pub struct ConeOutcome {
 impl ConeOutcome {
     /// The posterior probability of the true side at each sample.
     pub fn p_true(&self) -> Vec<f64> {
-        self.points.iter().map(|p| p.p_side(self.true_side)).collect()
+        self.points
+            .iter()
+            .map(|p| p.p_side(self.true_side))
+            .collect()
     }
 
     /// The first sample index from which the true side stays above `level` to the end, or
@@ -200,8 +204,8 @@ impl Engagement {
         let cones = self.cones_of(draw)?;
         let poses = self.array_poses(draw, model)?;
         let x0 = &draw.truth[0];
-        let true_side = true_side(&self.geometry.truth[0], &Vector2::new(x0[0], x0[1]))
-            .unwrap_or(Side::Port);
+        let true_side =
+            true_side(&self.geometry.truth[0], &Vector2::new(x0[0], x0[1])).unwrap_or(Side::Port);
         let obs: Vec<ConeObservation> = poses
             .iter()
             .zip(&cones)
@@ -215,9 +219,30 @@ impl Engagement {
         let mut points = Vec::with_capacity(obs.len());
         let f = &self.filters;
         let run = match filter {
-            "ekf" => run_two_sided(&f.ekf, &self.filter_motion, &prior, &la.noise, &obs, &mut points),
-            "ukf" => run_two_sided(&f.ukf, &self.filter_motion, &prior, &la.noise, &obs, &mut points),
-            "ckf" => run_two_sided(&f.ckf, &self.filter_motion, &prior, &la.noise, &obs, &mut points),
+            "ekf" => run_two_sided(
+                &f.ekf,
+                &self.filter_motion,
+                &prior,
+                &la.noise,
+                &obs,
+                &mut points,
+            ),
+            "ukf" => run_two_sided(
+                &f.ukf,
+                &self.filter_motion,
+                &prior,
+                &la.noise,
+                &obs,
+                &mut points,
+            ),
+            "ckf" => run_two_sided(
+                &f.ckf,
+                &self.filter_motion,
+                &prior,
+                &la.noise,
+                &obs,
+                &mut points,
+            ),
             "rpekf" => run_two_sided_bank(
                 &f.ekf,
                 &self.filter_motion,
@@ -300,7 +325,9 @@ impl Engagement {
                 bearing_sd_rad: la.noise.sd_at(beta),
                 ..self.prior.with_range_speed(
                     (p - s).norm(),
-                    self.target0[2].hypot(self.target0[3]).max(f64::MIN_POSITIVE),
+                    self.target0[2]
+                        .hypot(self.target0[3])
+                        .max(f64::MIN_POSITIVE),
                 )
             };
             spd_inverse(&prior.initiate(z, &s)?.cov, "cone PCRLB: J0 = P0^-1")?

@@ -160,7 +160,9 @@ pub struct ConeStudy {
 impl ConeStudy {
     /// The pair of `filter` and `model`.
     pub fn pair(&self, filter: &str, model: ArrayPoseModel) -> Option<&ConePair> {
-        self.pairs.iter().find(|p| p.filter == filter && p.model == model)
+        self.pairs
+            .iter()
+            .find(|p| p.filter == filter && p.model == model)
     }
 
     /// The paired comparison of `a` against `b` (both in the study).
@@ -228,7 +230,10 @@ pub fn run_cone_study(engagement: &Engagement, spec: &ConeStudySpec) -> Result<C
                         },
                     };
                     let sq = o.metrics.as_ref().ok().filter(|m| !m.lost).map(|m| {
-                        m.samples.iter().map(|s| s.pos_err_m * s.pos_err_m).collect()
+                        m.samples
+                            .iter()
+                            .map(|s| s.pos_err_m * s.pos_err_m)
+                            .collect()
                     });
                     let pt = o.metrics.as_ref().ok().map(|_| o.p_true());
                     out.push((rec, sq, pt));
@@ -287,7 +292,8 @@ pub fn cone_summary_csv(s: &ConeStudy) -> String {
     let mut out = String::from(CONE_SUMMARY_COLUMNS);
     out.push('\n');
     let t0 = s.times.first().copied().unwrap_or(0.0);
-    let minutes = |k: Option<usize>| k.map_or(String::new(), |k| format!("{}", (s.times[k] - t0) / 60.0));
+    let minutes =
+        |k: Option<usize>| k.map_or(String::new(), |k| format!("{}", (s.times[k] - t0) / 60.0));
     for p in &s.pairs {
         let n = p.n().max(1) as f64;
         let (c, w, u) = p.verdicts();
@@ -299,7 +305,11 @@ pub fn cone_summary_csv(s: &ConeStudy) -> String {
             p.n(),
             p.kept(),
             100.0 * (p.n() - p.kept()) as f64 / n,
-            if rmse.is_finite() { format!("{rmse}") } else { String::new() },
+            if rmse.is_finite() {
+                format!("{rmse}")
+            } else {
+                String::new()
+            },
             c as f64 / n,
             w as f64 / n,
             u as f64 / n,
@@ -316,12 +326,22 @@ pub fn cone_summary_csv(s: &ConeStudy) -> String {
 pub fn cone_summary_table(s: &ConeStudy) -> String {
     let mut out = format!(
         "{:<6} {:<8} {:>5} {:>7} {:>11} {:>9} {:>8} {:>11} {:>11} {:>9}\n",
-        "filter", "sensor", "runs", "loss %", "RMSE end m", "right %", "wrong %", "unresolved %",
-        "t_res med", "t_res p90"
+        "filter",
+        "sensor",
+        "runs",
+        "loss %",
+        "RMSE end m",
+        "right %",
+        "wrong %",
+        "unresolved %",
+        "t_res med",
+        "t_res p90"
     );
     let t0 = s.times.first().copied().unwrap_or(0.0);
     let minutes = |k: Option<usize>| {
-        k.map_or("-".to_string(), |k| format!("{:.0} min", (s.times[k] - t0) / 60.0))
+        k.map_or("-".to_string(), |k| {
+            format!("{:.0} min", (s.times[k] - t0) / 60.0)
+        })
     };
     for p in &s.pairs {
         let n = p.n().max(1) as f64;
@@ -385,7 +405,13 @@ pub fn cone_p_true_csv(s: &ConeStudy) -> String {
 /// ([`cone_p_true_csv`]) into `dir`, each whole or not at all.
 pub fn write_cone_study(dir: &std::path::Path, s: &ConeStudy) -> Result<()> {
     super::prepare_out_dir(dir)?;
-    crate::csvio::write_atomic(&dir.join("line_array_summary.csv"), cone_summary_csv(s).as_bytes())?;
-    crate::csvio::write_atomic(&dir.join("line_array_p_true.csv"), cone_p_true_csv(s).as_bytes())?;
+    crate::csvio::write_atomic(
+        &dir.join("line_array_summary.csv"),
+        cone_summary_csv(s).as_bytes(),
+    )?;
+    crate::csvio::write_atomic(
+        &dir.join("line_array_p_true.csv"),
+        cone_p_true_csv(s).as_bytes(),
+    )?;
     Ok(())
 }

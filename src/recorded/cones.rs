@@ -71,7 +71,11 @@ impl RecordedCones {
         Ok(RecordedCones {
             name: name.to_string(),
             t: t.column("t_s").to_vec(),
-            cone: t.column("cone_deg").iter().map(|d| units::deg_to_rad(*d)).collect(),
+            cone: t
+                .column("cone_deg")
+                .iter()
+                .map(|d| units::deg_to_rad(*d))
+                .collect(),
             heading: t.has("array_heading_deg").then(|| {
                 t.column("array_heading_deg")
                     .iter()
@@ -96,7 +100,11 @@ impl RecordedCones {
 /// The poses `track --cones` uses: the recorded position and heading columns where the
 /// file has them, the scenario's `model` along its ship track for the rest (`compass` is
 /// `cable` here: a recorded heading is the compass).
-pub fn cone_poses(sc: &Scenario, input: &RecordedCones, model: ArrayPoseModel) -> Result<Vec<SensorPose>> {
+pub fn cone_poses(
+    sc: &Scenario,
+    input: &RecordedCones,
+    model: ArrayPoseModel,
+) -> Result<Vec<SensorPose>> {
     let need_model = input.sensor.is_none() || input.heading.is_none();
     let base = if need_model {
         let ship = sc.trajectory()?;
@@ -114,8 +122,14 @@ pub fn cone_poses(sc: &Scenario, input: &RecordedCones, model: ArrayPoseModel) -
     Ok((0..input.t.len())
         .map(|k| SensorPose {
             t: input.t[k],
-            position: input.sensor.as_ref().map_or_else(|| base[k].position, |s| s[k]),
-            heading: input.heading.as_ref().map_or_else(|| base[k].heading, |h| h[k]),
+            position: input
+                .sensor
+                .as_ref()
+                .map_or_else(|| base[k].position, |s| s[k]),
+            heading: input
+                .heading
+                .as_ref()
+                .map_or_else(|| base[k].heading, |h| h[k]),
         })
         .collect())
 }
@@ -176,7 +190,11 @@ pub fn track_cones_csv(points: &[SidePoint], poses: &[SensorPose]) -> String {
         let m = &p.merged.mean;
         let c = &p.merged.cov;
         let d = Vector2::new(m[0], m[1]) - s.position;
-        let ghost = if p.p_starboard > 0.5 { &p.port } else { &p.starboard };
+        let ghost = if p.p_starboard > 0.5 {
+            &p.port
+        } else {
+            &p.starboard
+        };
         let vals = [
             p.t_s,
             m[0],

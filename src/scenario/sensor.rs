@@ -153,7 +153,10 @@ impl SensorSpec {
         if !(la.heading_bias_deg.is_finite() && la.heading_bias_deg.abs() < 180.0) {
             return Err(t.err(
                 "heading_bias_deg",
-                format!("must be in (-180, 180) degrees (got {})", la.heading_bias_deg),
+                format!(
+                    "must be in (-180, 180) degrees (got {})",
+                    la.heading_bias_deg
+                ),
             ));
         }
         if !(2..=1_000_000).contains(&self.samples) {

@@ -39,8 +39,8 @@ use super::bank::{InitialWeights, RangeSpan, initial_mixture};
 use super::bearing::BearingModel;
 use super::filter::{Filter, Innovation};
 use super::init::BearingPrior;
-use super::mixture::log_likelihood;
 use super::line_array::{ConeNoise, LineArrayModel, Side};
+use super::mixture::log_likelihood;
 use super::ncv::NearlyConstantVelocity;
 use super::run::{FilterFailure, time_step};
 use super::state::{GaussianState, StateVector};
@@ -128,8 +128,7 @@ impl AxisFrame {
     /// straight-towed array, which would otherwise move the weights by ~1e-9 before a turn.
     fn pose(&self, p: &SensorPose) -> SensorPose {
         let d = p.position - self.origin;
-        let mut position =
-            Vector2::new(self.c * d.x + self.s * d.y, -self.s * d.x + self.c * d.y);
+        let mut position = Vector2::new(self.c * d.x + self.s * d.y, -self.s * d.x + self.c * d.y);
         let mut heading = units::wrap_pi(p.heading - self.heading);
         if heading.abs() <= SNAP_HEADING_RAD && position.y.abs() <= SNAP_OFFSET_M {
             heading = 0.0;
@@ -151,13 +150,17 @@ impl AxisFrame {
     }
 
     fn to_world(&self, g: &GaussianState) -> GaussianState {
-        let t = self.to_world_matrix();
-        let mut mean = t * g.mean;
-        mean[0] += self.origin.x;
-        mean[1] += self.origin.y;
+        let (c, s) = (self.c, self.s);
+        let m = &g.mean;
+        let mean = StateVector::new(
+            c * m[0] - s * m[1] + self.origin.x,
+            s * m[0] + c * m[1] + self.origin.y,
+            c * m[2] - s * m[3],
+            s * m[2] + c * m[3],
+        );
         GaussianState {
             mean,
-            cov: super::state::symmetrise(&(t * g.cov * t.transpose())),
+            cov: rotate_cov(&g.cov, c, s),
         }
     }
 
@@ -172,6 +175,39 @@ impl AxisFrame {
             cov: super::state::symmetrise(&(t * g.cov * t.transpose())),
         }
     }
+}
+
+/// `T P T^T` with `T = blockdiag(R, R)`, `R = [[c, -s], [s, c]]`, block by block (each
+/// 2x2 block `R P_ij R^T`), exactly symmetric.
+fn rotate_cov(p: &Matrix4<f64>, c: f64, s: f64) -> Matrix4<f64> {
+    let mut out = Matrix4::zeros();
+    for bi in 0..2 {
+        for bj in bi..2 {
+            let (i, j) = (2 * bi, 2 * bj);
+            let (a, b, cc, d) = (p[(i, j)], p[(i, j + 1)], p[(i + 1, j)], p[(i + 1, j + 1)]);
+            // R B: rows (c a - s cc, c b - s d), (s a + c cc, s b + c d); then (R B) R^T.
+            let (r00, r01) = (c * a - s * cc, c * b - s * d);
+            let (r10, r11) = (s * a + c * cc, s * b + c * d);
+            let q = [
+                [c * r00 - s * r01, s * r00 + c * r01],
+                [c * r10 - s * r11, s * r10 + c * r11],
+            ];
+            for (u, row) in q.iter().enumerate() {
+                for (v, &val) in row.iter().enumerate() {
+                    out[(i + u, j + v)] = val;
+                    out[(j + v, i + u)] = val;
+                }
+            }
+        }
+    }
+    // The diagonal blocks: make them exactly symmetric (their off-diagonal entries come
+    // from two different sums).
+    for b in [0, 2] {
+        let m = 0.5 * (out[(b, b + 1)] + out[(b + 1, b)]);
+        out[(b, b + 1)] = m;
+        out[(b + 1, b)] = m;
+    }
+    out
 }
 
 /// The mirror of a state in the x axis: `y, v_y` negated, `P_ij` times `d_i d_j` with
@@ -251,7 +287,15 @@ pub fn run_two_sided<F: Filter>(
     obs: &[ConeObservation],
     out: &mut Vec<SidePoint>,
 ) -> std::result::Result<(), FilterFailure> {
-    run_two_sided_bank(filter, motion, prior, noise, &SideBankConfig::single(), obs, out)
+    run_two_sided_bank(
+        filter,
+        motion,
+        prior,
+        noise,
+        &SideBankConfig::single(),
+        obs,
+        out,
+    )
 }
 
 /// [`run_two_sided`] with a range-parameterised bank on each side ([`SideBankConfig`]):
@@ -324,9 +368,9 @@ pub fn run_two_sided_bank<F: Filter>(
         let dt = time_step(t, o.t_s).map_err(|e| fail(k, o.t_s, e))?;
         let pose = frame.pose(&o.pose);
         let model = match o.cone {
-            Some(z) => Some(
-                LineArrayModel::new(&pose, noise.sd_at(z)).map_err(|e| fail(k, o.t_s, e))?,
-            ),
+            Some(z) => {
+                Some(LineArrayModel::new(&pose, noise.sd_at(z)).map_err(|e| fail(k, o.t_s, e))?)
+            }
             None => None,
         };
         let mut last_err = None;
@@ -421,22 +465,39 @@ fn point(frame: &AxisFrame, t_s: f64, hyp: &[Hypothesis; 2]) -> SidePoint {
         _ => 1.0,
     };
     // Within a side: weights relative to the side's total; overall: times the side's.
-    let (pp, sp) = (side_parts(p, lp), side_parts(s, ls));
-    let port = if lp.is_finite() { merge(&pp) } else { p.states[0] };
-    let starboard = if ls.is_finite() { merge(&sp) } else { s.states[0] };
-    let all: Vec<(f64, &GaussianState)> = pp
-        .iter()
-        .map(|(w, g)| (w * (1.0 - p_starboard), *g))
-        .chain(sp.iter().map(|(w, g)| (w * p_starboard, *g)))
-        .collect();
-    let merged = merge(&all);
+    let (port, starboard, merged) = if p.states.len() == 1 && s.states.len() == 1 {
+        // One filter per side: no allocation.
+        let (a, b) = (p.states[0], s.states[0]);
+        (a, b, merge(&[(1.0 - p_starboard, &a), (p_starboard, &b)]))
+    } else {
+        let (pp, sp) = (side_parts(p, lp), side_parts(s, ls));
+        let port = if lp.is_finite() {
+            merge(&pp)
+        } else {
+            p.states[0]
+        };
+        let starboard = if ls.is_finite() {
+            merge(&sp)
+        } else {
+            s.states[0]
+        };
+        let all: Vec<(f64, &GaussianState)> = pp
+            .iter()
+            .map(|(w, g)| (w * (1.0 - p_starboard), *g))
+            .chain(sp.iter().map(|(w, g)| (w * p_starboard, *g)))
+            .collect();
+        (port, starboard, merge(&all))
+    };
     // The innovation of the likelier side's heaviest component.
     let likelier = if p_starboard > 0.5 { s } else { p };
     let best = likelier
         .log_w
         .iter()
         .enumerate()
-        .fold((0, f64::NEG_INFINITY), |b, (i, &l)| if l > b.1 { (i, l) } else { b })
+        .fold(
+            (0, f64::NEG_INFINITY),
+            |b, (i, &l)| if l > b.1 { (i, l) } else { b },
+        )
         .0;
     SidePoint {
         t_s,

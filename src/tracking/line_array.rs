@@ -127,7 +127,9 @@ impl ConeNoise {
                 if !(sd_u.is_finite() && sd_u > 0.0 && sd_u < std::f64::consts::FRAC_PI_2) {
                     return bad("sd_u", sd_u, "must be finite, > 0 and below pi/2");
                 }
-                if !(cap_rad.is_finite() && cap_rad >= sd_u && cap_rad < std::f64::consts::FRAC_PI_2)
+                if !(cap_rad.is_finite()
+                    && cap_rad >= sd_u
+                    && cap_rad < std::f64::consts::FRAC_PI_2)
                 {
                     return bad("cap_rad", cap_rad, "must be at least sd_u and below pi/2");
                 }

@@ -57,7 +57,11 @@ fn cones(poses: &[SensorPose], seed: u64, noise_free: bool) -> Vec<ConeObservati
             let m = LineArrayModel::new(p, 1.0).unwrap();
             let beta = m.cone_to(&Vector2::new(x[0], x[1]));
             let n: f64 = StandardNormal.sample(&mut rng);
-            let z = if noise_free { beta } else { law().noisy(beta, n) };
+            let z = if noise_free {
+                beta
+            } else {
+                law().noisy(beta, n)
+            };
             ConeObservation {
                 t_s: p.t,
                 pose: *p,
@@ -129,7 +133,10 @@ fn the_turn_resolves_the_true_side() {
     let first = LineArrayModel::new(&poses[0], 1.0).unwrap();
     let x0 = target(0.0);
     assert_eq!(
-        Side::of(&first.axis, &(Vector2::new(x0[0], x0[1]) - poses[0].position)),
+        Side::of(
+            &first.axis,
+            &(Vector2::new(x0[0], x0[1]) - poses[0].position)
+        ),
         Some(Side::Port)
     );
     let (ekf, ukf, ckf) = filters();

@@ -20,7 +20,9 @@ fn state(x: f64, y: f64) -> StateVector {
 fn cases() -> Vec<(SensorPose, Vector2<f64>)> {
     let mut s: u64 = 12345;
     let mut next = move || {
-        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (s >> 11) as f64 / (1u64 << 53) as f64
     };
     (0..200)
