@@ -141,15 +141,9 @@ impl AxisFrame {
         }
     }
 
-    /// `T = blockdiag(R, R)`, `R` the rotation by `+psi0` (frame to world).
-    fn to_world_matrix(&self) -> Matrix4<f64> {
-        let (c, s) = (self.c, self.s);
-        Matrix4::new(
-            c, -s, 0.0, 0.0, s, c, 0.0, 0.0, 0.0, 0.0, c, -s, 0.0, 0.0, s, c,
-        )
-    }
-
-    fn to_world(&self, g: &GaussianState) -> GaussianState {
+    /// A frame state in east-north: `T x + [o, 0]`, `T P T^T`, with `T = blockdiag(R, R)` and
+    /// `R` the rotation by `+psi0`.
+    fn world_of(self, g: &GaussianState) -> GaussianState {
         let (c, s) = (self.c, self.s);
         let m = &g.mean;
         let mean = StateVector::new(
@@ -164,15 +158,20 @@ impl AxisFrame {
         }
     }
 
+    /// An east-north state in the frame: the inverse of [`AxisFrame::world_of`].
     #[cfg(test)]
-    fn to_frame(&self, g: &GaussianState) -> GaussianState {
-        let t = self.to_world_matrix().transpose();
-        let mut m = g.mean;
-        m[0] -= self.origin.x;
-        m[1] -= self.origin.y;
+    fn frame_of(self, g: &GaussianState) -> GaussianState {
+        let (c, s) = (self.c, -self.s);
+        let m = &g.mean;
+        let (x, y) = (m[0] - self.origin.x, m[1] - self.origin.y);
         GaussianState {
-            mean: t * m,
-            cov: super::state::symmetrise(&(t * g.cov * t.transpose())),
+            mean: StateVector::new(
+                c * x - s * y,
+                s * x + c * y,
+                c * m[2] - s * m[3],
+                s * m[2] + c * m[3],
+            ),
+            cov: rotate_cov(&g.cov, c, s),
         }
     }
 }
@@ -501,9 +500,9 @@ fn point(frame: &AxisFrame, t_s: f64, hyp: &[Hypothesis; 2]) -> SidePoint {
         .0;
     SidePoint {
         t_s,
-        merged: frame.to_world(&merged),
-        port: frame.to_world(&port),
-        starboard: frame.to_world(&starboard),
+        merged: frame.world_of(&merged),
+        port: frame.world_of(&port),
+        starboard: frame.world_of(&starboard),
         p_starboard,
         innovation: likelier.innovations[best],
     }

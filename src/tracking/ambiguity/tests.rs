@@ -239,7 +239,7 @@ fn frame_round_trip_and_exact_mirror() {
     };
     let g = prior().initiate(0.4, &Vector2::new(3.0, 4.0)).unwrap();
     let f = AxisFrame::of(&pose);
-    let back = f.to_world(&f.to_frame(&g));
+    let back = f.world_of(&f.frame_of(&g));
     assert!((back.mean - g.mean).norm() < 1e-9);
     assert!((back.cov - g.cov).norm() < 1e-9 * g.cov.norm());
     let m = mirror_state(&mirror_state(&g));
