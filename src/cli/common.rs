@@ -32,6 +32,26 @@ impl ScenarioArg {
     }
 }
 
+/// Says on standard error how far the scenario's recorded ship track is extended in straight
+/// lines to cover `t0 ..= t1` (with `ship.beyond_track = "extend"`; with the default
+/// `"refuse"` the library refuses instead, so nothing is extended silently).
+pub fn warn_track_extension(sc: &Scenario, t0: f64, t1: f64) -> towed_tma::Result<()> {
+    if sc.ship.beyond_track.is_refuse() {
+        return Ok(());
+    }
+    if let Some(ext) = sc.ship_track_extension(t0, t1)? {
+        eprintln!("towed-tma: {ext}");
+    }
+    Ok(())
+}
+
+/// [`warn_track_extension`] over the times the simulating commands need the ship at
+/// ([`Scenario::ship_time_span`]).
+pub fn warn_simulation_track_extension(sc: &Scenario) -> towed_tma::Result<()> {
+    let (t0, t1) = sc.ship_time_span();
+    warn_track_extension(sc, t0, t1)
+}
+
 /// `--out FILE|-`: where a subcommand writing one CSV writes it (default standard output).
 #[derive(Args, Debug)]
 pub struct CsvOutArg {
@@ -57,6 +77,51 @@ impl CsvOutArg {
             csvio::write_atomic(Path::new(&self.out), text.as_bytes())?;
         }
         Ok(())
+    }
+}
+
+/// The default filter of `track`, `plan` and `plot engagement --sensor`: the best one of the
+/// README's main table (the Gaussian-sum cubature filter).
+pub const DEFAULT_FILTER: &str = "gsckf";
+
+/// `--particles N`: the particle count of the particle filter `pf`, replacing the
+/// scenario's `[tracker.pf] particles` for this command.
+#[derive(Args, Debug)]
+pub struct ParticlesArg {
+    /// Particles of the particle filter pf (an integer >= 16; default: the scenario's
+    /// [tracker.pf] particles, else 4096).
+    #[arg(long, value_name = "N", value_parser = particle_count)]
+    particles: Option<usize>,
+}
+
+impl ParticlesArg {
+    /// Sets `[tracker.pf] particles` of `sc` to the flag's value, if given; says on standard
+    /// error that the flag has no effect when `pf` is not among `trackers` (`command` names
+    /// the subcommand).
+    pub fn apply<'a>(
+        &self,
+        command: &str,
+        sc: &mut Scenario,
+        trackers: impl IntoIterator<Item = &'a str>,
+    ) {
+        let Some(n) = self.particles else {
+            return;
+        };
+        sc.tracker.pf.particles = Some(n);
+        if !trackers.into_iter().any(|t| t == "pf") {
+            eprintln!("{command}: --particles {n} has no effect: pf is not among the trackers");
+        }
+    }
+}
+
+/// Value parser of `--particles`: an integer >= 16 (the particle filter's least).
+pub fn particle_count(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(n) if n >= 16 => Ok(n),
+        Ok(n) => Err(format!(
+            "{n} particles are too few: the particle filter needs at least 16"
+        )),
+        Err(_) => Err(format!("'{s}' is not a positive integer")),
     }
 }
 

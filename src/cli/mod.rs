@@ -12,4 +12,6 @@ pub mod plot;
 pub mod simulate;
 pub mod steady;
 pub mod track;
+pub mod track_checks;
 pub mod track_cones;
+pub mod track_tuning;

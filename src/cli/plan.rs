@@ -10,7 +10,7 @@ use towed_tma::planner::{Criterion, Decision, Estimate, Outcome, Planner};
 use towed_tma::ship::TurnDirection;
 use towed_tma::{csvio, units};
 
-use super::common::{ModelArg, ScenarioArg, nonneg_f64, positive_f64, tracker_name};
+use super::common::{ModelArg, ParticlesArg, ScenarioArg, nonneg_f64, positive_f64, tracker_name};
 
 /// The flags of `plan`; the ones with no default replace the scenario's `[planner]` values.
 #[derive(Args, Debug)]
@@ -36,7 +36,7 @@ pub struct PlanArgs {
     #[arg(long, default_value_t = 0)]
     run: u64,
     /// The tracker whose estimate is used.
-    #[arg(long, value_parser = tracker_name(), default_value = "gsckf")]
+    #[arg(long, value_parser = tracker_name(), default_value = super::common::DEFAULT_FILTER)]
     filter: String,
     /// The sensor-position model that tracker is told.
     #[arg(long, value_enum, default_value = "cable")]
@@ -44,6 +44,8 @@ pub struct PlanArgs {
     /// Write the scenario with the chosen plan as its ship schedule ([[ship.legs]]) here.
     #[arg(long, value_name = "FILE")]
     write_scenario: Option<PathBuf>,
+    #[command(flatten)]
+    particles: ParticlesArg,
 }
 
 /// `--criterion`.
@@ -60,6 +62,7 @@ enum CriterionArg {
 /// with --write-scenario also writes the scenario flying the choice.
 pub fn run(a: &PlanArgs) -> anyhow::Result<()> {
     let mut sc = a.scenario.load()?;
+    a.particles.apply("plan", &mut sc, [a.filter.as_str()]);
     let mut spec = sc.planner_spec();
     if let Some(m) = a.at {
         spec.decision_time_s = m * 60.0;
@@ -82,6 +85,7 @@ pub fn run(a: &PlanArgs) -> anyhow::Result<()> {
         sc.source.name
     );
     sc.validate()?;
+    super::common::warn_simulation_track_extension(&sc)?;
     let sensor = a.sensor.model();
     let planner = Planner::from_scenario(&sc)?;
     let e = Engagement::from_scenario(&sc)?;
