@@ -36,7 +36,8 @@ pub struct LineArraySetup {
     pub blind_rad: f64,
     /// The compass model's heading noise, rad.
     pub heading_sd_rad: f64,
-    /// The compass model's heading bias, rad.
+    /// The compass model's heading bias, mathematical radians (counter-clockwise positive;
+    /// the scenario's nautical `heading_bias_deg` with its sign flipped).
     pub heading_bias_rad: f64,
     /// The per-side range banks of `rpekf` and `rpukf` (`[tracker.bank]`).
     pub bank: SideBankConfig,
@@ -63,7 +64,7 @@ impl LineArraySetup {
             noise,
             blind_rad: units::deg_to_rad(la.blind_deg),
             heading_sd_rad: units::deg_to_rad(la.heading_sigma_deg),
-            heading_bias_rad: units::deg_to_rad(la.heading_bias_deg),
+            heading_bias_rad: units::nautical_delta_deg_to_math_rad(la.heading_bias_deg),
             bank: {
                 let b = super::registry::bank_config(sc);
                 SideBankConfig {

@@ -79,8 +79,8 @@ pub struct SensorSpec {
     /// heading, degrees (default 0.5; >= 0).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub heading_sigma_deg: Option<f64>,
-    /// Line array, `compass` sensor model: bias of the measured array heading, degrees
-    /// (default 0; in (-180, 180)).
+    /// Line array, `compass` sensor model: bias of the measured array heading, nautical
+    /// degrees (clockwise positive; default 0; in (-180, 180)).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub heading_bias_deg: Option<f64>,
 }
@@ -98,7 +98,7 @@ pub struct LineArraySettings {
     pub blind_deg: f64,
     /// Heading-sensor noise, degrees.
     pub heading_sigma_deg: f64,
-    /// Heading-sensor bias, degrees.
+    /// Heading-sensor bias, nautical degrees (clockwise positive).
     pub heading_bias_deg: f64,
 }
 
