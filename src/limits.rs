@@ -60,7 +60,7 @@ pub struct Estimate {
 impl Estimate {
     /// Whether the estimate is over its limit (a NaN estimate is).
     pub fn exceeds(&self) -> bool {
-        !(self.value <= self.limit)
+        self.value.is_nan() || self.value > self.limit
     }
 
     /// The one-line description: estimate, how, limit.

@@ -271,3 +271,120 @@ pub fn parse_models(list: &str, what: &str) -> Result<Vec<SensorModel>> {
         })
         .collect()
 }
+
+/// The unit axis of a line array at `pose`, from tail to head: `(cos psi, sin psi)` with
+/// `psi` the pose's heading (docs/tracking.md, *Towed line arrays*). Horizontal: the one
+/// place where an array pitch would enter.
+#[inline]
+pub fn array_axis(pose: &SensorPose) -> Vector2<f64> {
+    let (s, c) = pose.heading.sin_cos();
+    Vector2::new(c, s)
+}
+
+/// The line of sight from the acoustic centre at `pose` (its position, the array CG) to a
+/// target at `target`: the difference `target - position`, m (not normalised; its norm is
+/// the range). Horizontal: the one place where the array and target depths would enter.
+#[inline]
+pub fn line_of_sight(pose: &SensorPose, target: &Vector2<f64>) -> Vector2<f64> {
+    target - pose.position
+}
+
+/// The conical angle `beta` in `[0, pi]` between an array axis `axis` (unit) and a line of
+/// sight `los` (any length): `cos beta = axis . los / |los|`, computed as
+/// `atan2(|axis x los|, axis . los)` (the crate's fast `atan2`, within 2 ulp of the C
+/// library's), which is accurate at endfire and broadside alike (an arc cosine loses half
+/// the digits near 0 and pi).
+#[inline]
+pub fn conical_angle(axis: &Vector2<f64>, los: &Vector2<f64>) -> f64 {
+    let cross = axis.x * los.y - axis.y * los.x;
+    let dot = axis.x * los.x + axis.y * los.y;
+    crate::fastmath::atan2(cross.abs(), dot)
+}
+
+/// The array-pose models a line-array tracker can be given: where the array is *and which
+/// way it heads* (docs/tracking.md, *Towed line arrays*). The first three are the
+/// [`SensorModel`]s (their positions and headings); `compass` takes the position from the
+/// tracker's cable model and the heading from the array's heading sensors, the true heading
+/// plus a bias and Gaussian noise ([`compass_poses`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ArrayPoseModel {
+    /// The array at the ship, heading the ship's course.
+    Ship,
+    /// Position and heading along the ship's past track, one layback astern.
+    Wake,
+    /// Position and heading from the tracker's cable model.
+    Cable,
+    /// Position from the tracker's cable model, heading measured (noise and bias).
+    Compass,
+}
+
+impl ArrayPoseModel {
+    /// Every model, in table order.
+    pub const ALL: [ArrayPoseModel; 4] = [
+        ArrayPoseModel::Ship,
+        ArrayPoseModel::Wake,
+        ArrayPoseModel::Cable,
+        ArrayPoseModel::Compass,
+    ];
+
+    /// Name as used on the command line and in CSV files.
+    pub fn name(self) -> &'static str {
+        match self {
+            ArrayPoseModel::Ship => "ship",
+            ArrayPoseModel::Wake => "wake",
+            ArrayPoseModel::Cable => "cable",
+            ArrayPoseModel::Compass => "compass",
+        }
+    }
+
+    /// Parses a name.
+    pub fn from_name(name: &str) -> Option<ArrayPoseModel> {
+        ArrayPoseModel::ALL.into_iter().find(|m| m.name() == name)
+    }
+
+    /// The sensor model whose positions this model uses.
+    pub fn position_model(self) -> SensorModel {
+        match self {
+            ArrayPoseModel::Ship => SensorModel::Ship,
+            ArrayPoseModel::Wake => SensorModel::Wake,
+            ArrayPoseModel::Cable | ArrayPoseModel::Compass => SensorModel::Cable,
+        }
+    }
+}
+
+/// Parses a comma-separated list of array-pose model names, naming the bad one.
+pub fn parse_array_models(list: &str, what: &str) -> Result<Vec<ArrayPoseModel>> {
+    list.split(',')
+        .map(|n| {
+            ArrayPoseModel::from_name(n.trim()).ok_or_else(|| {
+                Error::invalid(
+                    "command line",
+                    what,
+                    format!("unknown sensor model '{n}' (allowed: ship, wake, cable, compass)"),
+                )
+            })
+        })
+        .collect()
+}
+
+/// The `compass` model's poses: the positions of `cable` (the tracker's cable model) with
+/// the headings of `truth` measured by a heading sensor, `psi + bias + sd n_k`, one
+/// standard normal `n_k` per sample from `normals` (the caller draws them from a stream of
+/// their own, so that adding the compass changes no other draw).
+pub fn compass_poses(
+    cable: &[SensorPose],
+    truth: &[SensorPose],
+    sd_rad: f64,
+    bias_rad: f64,
+    normals: &[f64],
+) -> Vec<SensorPose> {
+    cable
+        .iter()
+        .zip(truth)
+        .zip(normals)
+        .map(|((c, t), n)| SensorPose {
+            heading: crate::units::wrap_pi(t.heading + bias_rad + sd_rad * n),
+            ..*c
+        })
+        .collect()
+}

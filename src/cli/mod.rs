@@ -13,4 +13,5 @@ pub mod simulate;
 pub mod steady;
 pub mod track;
 pub mod track_checks;
+pub mod track_cones;
 pub mod track_tuning;

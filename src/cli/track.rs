@@ -21,8 +21,17 @@ use super::track_tuning::TuningArgs;
 #[derive(Args, Debug)]
 pub struct TrackArgs {
     /// Bearings CSV.
+    #[arg(
+        long,
+        value_name = "FILE",
+        required_unless_present = "cones",
+        conflicts_with = "cones"
+    )]
+    bearings: Option<PathBuf>,
+    /// Conical angles of a line array (t_s,cone_deg; optional array_heading_deg,
+    /// sensor_x_m,sensor_y_m): the two-hypothesis tracker, with p_side and the mirror estimate.
     #[arg(long, value_name = "FILE")]
-    bearings: PathBuf,
+    cones: Option<PathBuf>,
     #[command(flatten)]
     scenario: ScenarioArg,
     /// Filter.
@@ -56,9 +65,19 @@ pub struct TrackArgs {
 /// Runs `track`: reads --bearings, runs the filter and writes the estimates to --out.
 pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
     let mut scenario = a.scenario.load()?;
+    if let Some(c) = &a.cones {
+        let given = a.filter != "gsckf";
+        let model = a.sensor.and_then(SensorArg::model);
+        return super::track_cones::run(&scenario, c, &a.filter, given, model, &a.out);
+    }
+    let Some(bearings) = &a.bearings else {
+        return Err(
+            super::common::bad_flag("--bearings", "give --bearings FILE or --cones FILE").into(),
+        );
+    };
     a.particles
         .apply("track", &mut scenario, [a.filter.as_str()]);
-    let input = RecordedBearings::from_path(&a.bearings)?;
+    let input = RecordedBearings::from_path(bearings)?;
     let sensor = match a.sensor.map(SensorArg::model) {
         Some(Some(m)) => SensorChoice::Model(m),
         Some(None) => SensorChoice::Recorded,

@@ -304,45 +304,6 @@ impl Builtins {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Each entry builds a tracker of its own name; names are unique.
-    #[test]
-    fn entries_build_trackers_of_their_names() {
-        let sc = Scenario::paper();
-        for (i, b) in BUILTINS.iter().enumerate() {
-            assert_eq!((b.build)(&sc).unwrap().name(), b.name);
-            assert!(BUILTINS[..i].iter().all(|o| o.name != b.name), "{}", b.name);
-        }
-        let all = Builtins::from_scenario(&sc).unwrap();
-        assert_eq!(
-            all.iter().map(|t| t.name()).collect::<Vec<_>>(),
-            builtin_names().collect::<Vec<_>>()
-        );
-        assert!(all.get("ukf").is_some() && all.get("nope").is_none());
-    }
-
-    #[test]
-    fn lists_name_the_bad_entry() {
-        assert_eq!(
-            parse_tracker_list(" ckf,ekf ", "--filters").unwrap(),
-            ["ckf", "ekf"]
-        );
-        let e = parse_tracker_list("ekf,kf", "--filters").unwrap_err();
-        assert!(
-            e.to_string()
-                .contains("unknown filter 'kf' (allowed: ekf, ukf, ckf"),
-            "{e}"
-        );
-        assert!(e.to_string().contains("--filters"), "{e}");
-        let e = parse_tracker_list("ukf,ukf", "--filters").unwrap_err();
-        assert!(e.to_string().contains("'ukf' is listed twice"), "{e}");
-        assert!(builtin_tracker("xkf", &Scenario::paper()).is_err());
-    }
-}
-
 /// The work estimates of running the built-in trackers `filters` with the scenario's
 /// settings ([`crate::limits`]): for the particle filter, its particles (memory) and its
 /// particle updates over `updates` filter updates (runs x samples x sensor models of a
@@ -382,4 +343,43 @@ pub fn tracker_work<S: AsRef<str>>(sc: &Scenario, filters: &[S], updates: f64) -
             slip,
         },
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Each entry builds a tracker of its own name; names are unique.
+    #[test]
+    fn entries_build_trackers_of_their_names() {
+        let sc = Scenario::paper();
+        for (i, b) in BUILTINS.iter().enumerate() {
+            assert_eq!((b.build)(&sc).unwrap().name(), b.name);
+            assert!(BUILTINS[..i].iter().all(|o| o.name != b.name), "{}", b.name);
+        }
+        let all = Builtins::from_scenario(&sc).unwrap();
+        assert_eq!(
+            all.iter().map(|t| t.name()).collect::<Vec<_>>(),
+            builtin_names().collect::<Vec<_>>()
+        );
+        assert!(all.get("ukf").is_some() && all.get("nope").is_none());
+    }
+
+    #[test]
+    fn lists_name_the_bad_entry() {
+        assert_eq!(
+            parse_tracker_list(" ckf,ekf ", "--filters").unwrap(),
+            ["ckf", "ekf"]
+        );
+        let e = parse_tracker_list("ekf,kf", "--filters").unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("unknown filter 'kf' (allowed: ekf, ukf, ckf"),
+            "{e}"
+        );
+        assert!(e.to_string().contains("--filters"), "{e}");
+        let e = parse_tracker_list("ukf,ukf", "--filters").unwrap_err();
+        assert!(e.to_string().contains("'ukf' is listed twice"), "{e}");
+        assert!(builtin_tracker("xkf", &Scenario::paper()).is_err());
+    }
 }

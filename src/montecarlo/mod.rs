@@ -26,6 +26,7 @@
 
 pub mod accum;
 mod closed_loop;
+pub mod cones;
 mod output;
 mod work;
 

@@ -65,7 +65,7 @@ pub fn regular_times(duration: f64, every: f64) -> Vec<f64> {
 /// representable count.
 pub fn try_regular_times(duration: f64, every: f64) -> Result<Vec<f64>> {
     let count = (duration / every + 1e-9).floor() + 2.0;
-    if !(count < usize::MAX as f64 / 16.0) {
+    if count.is_nan() || count >= usize::MAX as f64 / 16.0 {
         return Err(crate::error::Error::OutOfMemory {
             what: "output times".to_string(),
             count,

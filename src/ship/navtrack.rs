@@ -90,7 +90,7 @@ impl NavTrack {
         }
         for (i, w) in fixes.windows(2).enumerate() {
             let v = (w[1].1 - w[0].1).hypot(w[1].2 - w[0].2) / (w[1].0 - w[0].0);
-            if !(v <= MAX_FIX_SPEED_MPS) {
+            if v.is_nan() || v > MAX_FIX_SPEED_MPS {
                 return Err(FieldError::new(
                     format!("rows[{}]", i + 1),
                     format!(

@@ -65,12 +65,14 @@
 //! assert!(last.innovation.unwrap().nis >= 0.0);
 //! ```
 
+pub mod ambiguity;
 pub mod bank;
 mod bearing;
 mod ekf;
 mod filter;
 pub mod gsckf;
 mod init;
+pub mod line_array;
 mod map;
 pub mod mixture;
 mod models;
@@ -91,6 +93,7 @@ pub use ekf::Ekf;
 pub use filter::{Filter, Innovation, Update};
 pub use gsckf::{GsCkf, GsCkfConfig, GsCkfRun};
 pub use init::{BearingPrior, PriorDraw, polar_covariance};
+pub use line_array::{ConeMeasurement, ConeNoise, LineArrayModel, Side, branch_bearings};
 pub use map::{BatchMap, MapConfig};
 pub use models::{LinearMeasurement, Measurement, MeasurementModel, MotionModel};
 pub use mpekf::{MpEkf, MpEkfConfig};

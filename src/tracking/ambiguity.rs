@@ -1,0 +1,514 @@
+//! Two-hypothesis trackers for a line array: the left/right ambiguity resolved by the
+//! likelihood of each side (docs/tracking.md, *Towed line arrays*).
+//!
+//! A conical angle admits two bearings, `psi + beta` (port) and `psi - beta` (starboard).
+//! [`run_two_sided`] runs one Gaussian filter per side, each on the conical-angle
+//! measurement itself ([`LineArrayModel`], never a bearing converted on a fixed side): a
+//! hypothesis is *the side it started on*, and its state moves continuously through endfire
+//! when its target crosses the axis (the cone's kink is where both branches meet). The
+//! weights follow the measurement likelihoods,
+//!
+//! ```text
+//! log w_s,k = log w_s,k-1 - (nu_s,k^2 / S_s,k + ln S_s,k) / 2,     w_port,0 = w_stbd,0 = 1/2
+//! ```
+//!
+//! and the estimate reported for the metrics is the MMSE merge of the two Gaussians,
+//! `m = sum w_s m_s`, `P = sum w_s (P_s + (m_s - m)(m_s - m)^T)`.
+//!
+//! **Exact mirrors.** Before a turn the two hypotheses are mirror images in the array axis,
+//! so any difference between their likelihoods there is a numerical artefact (sigma points
+//! placed differently about the two means, in an east-north frame) that would resolve runs
+//! by chance. Both filters therefore run in the *axis frame* of the first measurement
+//! (origin at its acoustic centre, x along its axis), where the mirror is the sign change of
+//! `y` and `v_y`: the starboard hypothesis starts as the exact mirror of the port one, the
+//! cone model is exactly symmetric in that frame (`atan2(|a x d|, a . d)` with `a = (1, 0)`),
+//! and a Gaussian filter maps the mirror to the mirror (its Cholesky factors and sigma
+//! points are mirrored, up to the order of its sums). A later pose on the first axis to within
+//! 1e-9 rad and 1e-6 m is put on it exactly ([`SNAP_HEADING_RAD`]). Tested: on a straight
+//! tow the weights stay 1/2 to rounding. Estimates are turned back to east-north for the output.
+//!
+//! A sample in the endfire blind sector (`cone == None`) is a prediction only.
+
+use nalgebra::{Matrix4, Vector2, Vector4};
+
+use crate::error::Error;
+use crate::sensor::SensorPose;
+use crate::units;
+
+use super::bank::{InitialWeights, RangeSpan, initial_mixture};
+use super::bearing::BearingModel;
+use super::filter::{Filter, Innovation};
+use super::init::BearingPrior;
+use super::line_array::{ConeNoise, LineArrayModel, Side};
+use super::mixture::log_likelihood;
+use super::ncv::NearlyConstantVelocity;
+use super::run::{FilterFailure, time_step};
+use super::state::{GaussianState, StateVector};
+
+/// One conical-angle sample as a tracker is given it: the time, the array pose the tracker
+/// believes (position and heading), and the measured cone (rad in `[0, pi]`), `None` when
+/// the array reported nothing (blind sector).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ConeObservation {
+    /// Time, s.
+    pub t_s: f64,
+    /// The believed array pose.
+    pub pose: SensorPose,
+    /// The measured conical angle, rad, or `None`.
+    pub cone: Option<f64>,
+}
+
+/// The two-hypothesis estimate at one sample (east-north frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SidePoint {
+    /// Time, s.
+    pub t_s: f64,
+    /// The MMSE merge of the two hypotheses.
+    pub merged: GaussianState,
+    /// The hypothesis started on the port side (`psi + beta` of the first cone).
+    pub port: GaussianState,
+    /// The hypothesis started on the starboard side (`psi - beta`).
+    pub starboard: GaussianState,
+    /// Posterior probability of the starboard hypothesis.
+    pub p_starboard: f64,
+    /// The innovation of the likelier hypothesis's update at this sample (`None` at
+    /// initiation and at blind samples).
+    pub innovation: Option<Innovation<1>>,
+}
+
+impl SidePoint {
+    /// The probability of the hypothesis started on `side`.
+    pub fn p_side(&self, side: Side) -> f64 {
+        match side {
+            Side::Starboard => self.p_starboard,
+            Side::Port => 1.0 - self.p_starboard,
+        }
+    }
+
+    /// The estimate of the hypothesis started on `side`.
+    pub fn hypothesis(&self, side: Side) -> &GaussianState {
+        match side {
+            Side::Port => &self.port,
+            Side::Starboard => &self.starboard,
+        }
+    }
+}
+
+/// A pose whose heading is within this of the first pose's (rad) and whose acoustic
+/// centre is within [`SNAP_OFFSET_M`] of the first axis is taken to be on that axis.
+pub const SNAP_HEADING_RAD: f64 = 1e-9;
+
+/// See [`SNAP_HEADING_RAD`], m.
+pub const SNAP_OFFSET_M: f64 = 1e-6;
+
+/// The axis frame of a pose: origin at its position, x along its heading.
+#[derive(Debug, Clone, Copy)]
+struct AxisFrame {
+    origin: Vector2<f64>,
+    heading: f64,
+    c: f64,
+    s: f64,
+}
+
+impl AxisFrame {
+    fn of(pose: &SensorPose) -> AxisFrame {
+        let (s, c) = pose.heading.sin_cos();
+        AxisFrame {
+            origin: pose.position,
+            heading: pose.heading,
+            c,
+            s,
+        }
+    }
+
+    /// A pose in the frame (position rotated by `-psi0`, heading `wrap(psi - psi0)`). A
+    /// pose on the first axis to within [`SNAP_HEADING_RAD`] and [`SNAP_OFFSET_M`] is put on
+    /// it exactly (heading 0, across-axis offset 0), so that a straight tow is exactly
+    /// symmetric: a cable model's integrator leaves ~1e-12 rad of jitter in the heading of a
+    /// straight-towed array, which would otherwise move the weights by ~1e-9 before a turn.
+    fn pose(&self, p: &SensorPose) -> SensorPose {
+        let d = p.position - self.origin;
+        let mut position = Vector2::new(self.c * d.x + self.s * d.y, -self.s * d.x + self.c * d.y);
+        let mut heading = units::wrap_pi(p.heading - self.heading);
+        if heading.abs() <= SNAP_HEADING_RAD && position.y.abs() <= SNAP_OFFSET_M {
+            heading = 0.0;
+            position.y = 0.0;
+        }
+        SensorPose {
+            t: p.t,
+            position,
+            heading,
+            depth: p.depth,
+            pitch: p.pitch,
+        }
+    }
+
+    /// A frame state in east-north: `T x + [o, 0]`, `T P T^T`, with `T = blockdiag(R, R)` and
+    /// `R` the rotation by `+psi0`.
+    fn world_of(self, g: &GaussianState) -> GaussianState {
+        let (c, s) = (self.c, self.s);
+        let m = &g.mean;
+        let mean = StateVector::new(
+            c * m[0] - s * m[1] + self.origin.x,
+            s * m[0] + c * m[1] + self.origin.y,
+            c * m[2] - s * m[3],
+            s * m[2] + c * m[3],
+        );
+        GaussianState {
+            mean,
+            cov: rotate_cov(&g.cov, c, s),
+        }
+    }
+
+    /// An east-north state in the frame: the inverse of [`AxisFrame::world_of`].
+    #[cfg(test)]
+    fn frame_of(self, g: &GaussianState) -> GaussianState {
+        let (c, s) = (self.c, -self.s);
+        let m = &g.mean;
+        let (x, y) = (m[0] - self.origin.x, m[1] - self.origin.y);
+        GaussianState {
+            mean: StateVector::new(
+                c * x - s * y,
+                s * x + c * y,
+                c * m[2] - s * m[3],
+                s * m[2] + c * m[3],
+            ),
+            cov: rotate_cov(&g.cov, c, s),
+        }
+    }
+}
+
+/// `T P T^T` with `T = blockdiag(R, R)`, `R = [[c, -s], [s, c]]`, block by block (each
+/// 2x2 block `R P_ij R^T`), exactly symmetric.
+fn rotate_cov(p: &Matrix4<f64>, c: f64, s: f64) -> Matrix4<f64> {
+    let mut out = Matrix4::zeros();
+    for bi in 0..2 {
+        for bj in bi..2 {
+            let (i, j) = (2 * bi, 2 * bj);
+            let (a, b, cc, d) = (p[(i, j)], p[(i, j + 1)], p[(i + 1, j)], p[(i + 1, j + 1)]);
+            // R B: rows (c a - s cc, c b - s d), (s a + c cc, s b + c d); then (R B) R^T.
+            let (r00, r01) = (c * a - s * cc, c * b - s * d);
+            let (r10, r11) = (s * a + c * cc, s * b + c * d);
+            let q = [
+                [c * r00 - s * r01, s * r00 + c * r01],
+                [c * r10 - s * r11, s * r10 + c * r11],
+            ];
+            for (u, row) in q.iter().enumerate() {
+                for (v, &val) in row.iter().enumerate() {
+                    out[(i + u, j + v)] = val;
+                    out[(j + v, i + u)] = val;
+                }
+            }
+        }
+    }
+    // The diagonal blocks: make them exactly symmetric (their off-diagonal entries come
+    // from two different sums).
+    for b in [0, 2] {
+        let m = 0.5 * (out[(b, b + 1)] + out[(b + 1, b)]);
+        out[(b, b + 1)] = m;
+        out[(b + 1, b)] = m;
+    }
+    out
+}
+
+/// The mirror of a state in the x axis: `y, v_y` negated, `P_ij` times `d_i d_j` with
+/// `d = (1, -1, 1, -1)`; exact in floating point.
+pub fn mirror_state(g: &GaussianState) -> GaussianState {
+    let d = Vector4::new(1.0, -1.0, 1.0, -1.0);
+    let mean: StateVector = g.mean.component_mul(&d);
+    let mut cov = g.cov;
+    for i in 0..4 {
+        for j in 0..4 {
+            cov[(i, j)] *= d[i] * d[j];
+        }
+    }
+    GaussianState { mean, cov }
+}
+
+/// One side's components in the axis frame.
+#[derive(Debug, Clone)]
+struct Hypothesis {
+    states: Vec<GaussianState>,
+    /// Initial log-weight plus the log-likelihoods so far, per component (`-inf` once a
+    /// component's filter failed).
+    log_w: Vec<f64>,
+    innovations: Vec<Option<Innovation<1>>>,
+}
+
+impl Hypothesis {
+    /// `ln sum_i w_i` of the side.
+    fn log_weight(&self) -> f64 {
+        let a = self.log_w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        if a == f64::NEG_INFINITY {
+            return a;
+        }
+        a + self.log_w.iter().map(|l| (l - a).exp()).sum::<f64>().ln()
+    }
+
+    fn alive(&self) -> bool {
+        self.log_w.iter().any(|l| l.is_finite())
+    }
+}
+
+/// How many range components each side runs (the range-parameterised bank of
+/// [`crate::tracking::bank`], per side), over which span, with which initial weights. One
+/// component (the default) is one Gaussian filter per side started from the scenario prior.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SideBankConfig {
+    /// Components per side (`>= 1`; default 1 through [`Default`] of `usize` is 0, so
+    /// [`SideBankConfig::single`] is the way to say one).
+    pub components: usize,
+    /// The range span (used for more than one component).
+    pub span: RangeSpan,
+    /// The initial weights within a side.
+    pub weights: InitialWeights,
+}
+
+impl SideBankConfig {
+    /// One Gaussian filter per side.
+    pub fn single() -> Self {
+        SideBankConfig {
+            components: 1,
+            ..Default::default()
+        }
+    }
+}
+
+/// Runs the two-hypothesis tracker of `filter` with `motion` over `obs` (time order) into
+/// `out` (cleared first; one [`SidePoint`] per observation), one Gaussian filter per side.
+/// The first observation must carry a cone: it initiates both sides with `prior` (its
+/// range, speed and course deviations; the bearing deviation is the noise law's at the
+/// first cone). A hypothesis whose filter fails is dropped (weight zero); when both fail
+/// the run fails, naming the sample.
+pub fn run_two_sided<F: Filter>(
+    filter: &F,
+    motion: &NearlyConstantVelocity,
+    prior: &BearingPrior,
+    noise: &ConeNoise,
+    obs: &[ConeObservation],
+    out: &mut Vec<SidePoint>,
+) -> std::result::Result<(), FilterFailure> {
+    run_two_sided_bank(
+        filter,
+        motion,
+        prior,
+        noise,
+        &SideBankConfig::single(),
+        obs,
+        out,
+    )
+}
+
+/// [`run_two_sided`] with a range-parameterised bank on each side ([`SideBankConfig`]):
+/// the port components are [`crate::tracking::bank`]'s, started on `psi + beta_1`, the
+/// starboard ones their exact mirrors. Each component's weight is multiplied by its
+/// likelihood; a side's weight is the sum of its components'; each side's estimate is the
+/// MMSE merge of its components, and the merged estimate that of all. A component whose
+/// filter fails is dropped; when every component fails the run fails.
+pub fn run_two_sided_bank<F: Filter>(
+    filter: &F,
+    motion: &NearlyConstantVelocity,
+    prior: &BearingPrior,
+    noise: &ConeNoise,
+    config: &SideBankConfig,
+    obs: &[ConeObservation],
+    out: &mut Vec<SidePoint>,
+) -> std::result::Result<(), FilterFailure> {
+    out.clear();
+    let fail = |step: usize, t_s: f64, error: Error| FilterFailure { step, t_s, error };
+    let Some(first) = obs.first() else {
+        return Err(fail(
+            0,
+            f64::NAN,
+            Error::invalid("run_two_sided", "observations", "need at least one"),
+        ));
+    };
+    let Some(beta1) = first.cone else {
+        return Err(fail(
+            0,
+            first.t_s,
+            Error::invalid(
+                "run_two_sided",
+                "cone",
+                "the first sample has no cone (blind sector): cannot initiate",
+            ),
+        ));
+    };
+    let frame = AxisFrame::of(&first.pose);
+    let prior = BearingPrior {
+        bearing_sd_rad: noise.sd_at(beta1),
+        ..*prior
+    };
+    // In the frame the first axis heads 0 and the acoustic centre is the origin, so the
+    // port bearing is beta_1 itself.
+    let first_bearing = BearingModel::new(Vector2::zeros(), prior.bearing_sd_rad)
+        .map_err(|e| fail(0, first.t_s, e))?
+        .measurement(first.t_s, beta1);
+    let (states, log_w) = initial_mixture(
+        &prior,
+        &first_bearing,
+        config.components.max(1),
+        &config.span,
+        config.weights,
+    )
+    .map_err(|e| fail(0, first.t_s, e))?;
+    let port = Hypothesis {
+        innovations: vec![None; states.len()],
+        states,
+        // Each side starts with half the mass.
+        log_w: log_w.iter().map(|l| l - std::f64::consts::LN_2).collect(),
+    };
+    let starboard = Hypothesis {
+        states: port.states.iter().map(mirror_state).collect(),
+        ..port.clone()
+    };
+    let mut hyp = [port, starboard];
+    out.push(point(&frame, first.t_s, &hyp));
+    let mut t = first.t_s;
+    for (k, o) in obs.iter().enumerate().skip(1) {
+        let dt = time_step(t, o.t_s).map_err(|e| fail(k, o.t_s, e))?;
+        let pose = frame.pose(&o.pose);
+        let model = match o.cone {
+            Some(z) => {
+                Some(LineArrayModel::new(&pose, noise.sd_at(z)).map_err(|e| fail(k, o.t_s, e))?)
+            }
+            None => None,
+        };
+        let mut last_err = None;
+        for h in hyp.iter_mut() {
+            for i in 0..h.states.len() {
+                if !h.log_w[i].is_finite() {
+                    continue;
+                }
+                match step(filter, motion, &h.states[i], dt, o.cone, model.as_ref()) {
+                    Ok((state, innovation)) => {
+                        if let Some(inn) = innovation {
+                            h.log_w[i] += log_likelihood(&inn);
+                        }
+                        h.states[i] = state;
+                        h.innovations[i] = innovation;
+                    }
+                    Err(e) => {
+                        h.log_w[i] = f64::NEG_INFINITY;
+                        last_err = Some(e);
+                    }
+                }
+            }
+        }
+        if hyp.iter().all(|h| !h.alive()) {
+            let e = last_err.unwrap_or_else(|| Error::NonFinite {
+                context: "two-sided tracker: every component lost".into(),
+            });
+            return Err(fail(k, o.t_s, e));
+        }
+        t = o.t_s;
+        out.push(point(&frame, t, &hyp));
+    }
+    Ok(())
+}
+
+fn step<F: Filter>(
+    filter: &F,
+    motion: &NearlyConstantVelocity,
+    state: &GaussianState,
+    dt: f64,
+    cone: Option<f64>,
+    model: Option<&LineArrayModel>,
+) -> crate::Result<(GaussianState, Option<Innovation<1>>)> {
+    let pred = filter.predict(state, motion, dt)?;
+    match (cone, model) {
+        (Some(z), Some(m)) => {
+            let up = filter.update(&pred, &nalgebra::Vector1::new(z), m)?;
+            Ok((up.state, Some(up.innovation)))
+        }
+        _ => {
+            let s = *pred.as_ref();
+            s.check_finite("two-sided tracker: prediction")?;
+            Ok((s, None))
+        }
+    }
+}
+
+/// A side's components with their weights relative to the side's total `l`.
+fn side_parts(h: &Hypothesis, l: f64) -> Vec<(f64, &GaussianState)> {
+    h.log_w
+        .iter()
+        .zip(&h.states)
+        .map(|(w, g)| (if l.is_finite() { (w - l).exp() } else { 0.0 }, g))
+        .collect()
+}
+
+/// The MMSE merge of weighted states (weights summing to one; zero weights skipped).
+fn merge(parts: &[(f64, &GaussianState)]) -> GaussianState {
+    let mut mean = StateVector::zeros();
+    for (w, g) in parts {
+        if *w > 0.0 {
+            mean += g.mean * *w;
+        }
+    }
+    let mut cov = Matrix4::zeros();
+    for (w, g) in parts {
+        if *w > 0.0 {
+            let d = g.mean - mean;
+            cov += (g.cov + d * d.transpose()) * *w;
+        }
+    }
+    GaussianState { mean, cov }
+}
+
+/// The weights, the merges and the world-frame states of the two hypotheses.
+fn point(frame: &AxisFrame, t_s: f64, hyp: &[Hypothesis; 2]) -> SidePoint {
+    let [p, s] = hyp;
+    let (lp, ls) = (p.log_weight(), s.log_weight());
+    let p_starboard = match (lp.is_finite(), ls.is_finite()) {
+        (true, true) => 1.0 / (1.0 + (lp - ls).exp()),
+        (true, false) => 0.0,
+        _ => 1.0,
+    };
+    // Within a side: weights relative to the side's total; overall: times the side's.
+    let (port, starboard, merged) = if p.states.len() == 1 && s.states.len() == 1 {
+        // One filter per side: no allocation.
+        let (a, b) = (p.states[0], s.states[0]);
+        (a, b, merge(&[(1.0 - p_starboard, &a), (p_starboard, &b)]))
+    } else {
+        let (pp, sp) = (side_parts(p, lp), side_parts(s, ls));
+        let port = if lp.is_finite() {
+            merge(&pp)
+        } else {
+            p.states[0]
+        };
+        let starboard = if ls.is_finite() {
+            merge(&sp)
+        } else {
+            s.states[0]
+        };
+        let all: Vec<(f64, &GaussianState)> = pp
+            .iter()
+            .map(|(w, g)| (w * (1.0 - p_starboard), *g))
+            .chain(sp.iter().map(|(w, g)| (w * p_starboard, *g)))
+            .collect();
+        (port, starboard, merge(&all))
+    };
+    // The innovation of the likelier side's heaviest component.
+    let likelier = if p_starboard > 0.5 { s } else { p };
+    let best = likelier
+        .log_w
+        .iter()
+        .enumerate()
+        .fold(
+            (0, f64::NEG_INFINITY),
+            |b, (i, &l)| if l > b.1 { (i, l) } else { b },
+        )
+        .0;
+    SidePoint {
+        t_s,
+        merged: frame.world_of(&merged),
+        port: frame.world_of(&port),
+        starboard: frame.world_of(&starboard),
+        p_starboard,
+        innovation: likelier.innovations[best],
+    }
+}
+
+#[cfg(test)]
+mod tests;
