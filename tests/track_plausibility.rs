@@ -120,13 +120,27 @@ fn mathematical_degrees_are_caught_after_a_manoeuvre() {
 #[test]
 fn minutes_in_t_s_are_caught_with_and_without_ship_columns() {
     let dir = tempfile::tempdir().unwrap();
+    // With ship columns, minutes make the ship's fixes imply 300 kn: beyond what any ship
+    // does (the navigation track's own limit, 100 m/s), so the file is refused outright,
+    // exit 2, naming the likely slip, with or without --strict.
     let b = rewrite(dir.path(), "min_ship.csv", true, |t, d| (t / 60.0, d));
-    caught(
-        &b,
-        &[],
-        "t_s",
-        "median speed of 300.0 kn, 5.0 kn if t_s were minutes",
-    );
+    let out = dir.path().join("estimates.csv");
+    for strict in [&[][..], &["--strict"][..]] {
+        let o = track(
+            &b,
+            &[&["--out", out.to_str().unwrap()][..], strict].concat(),
+        );
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        // Without --strict the navigation check refuses it; with --strict the unit check
+        // comes first: either message names the slip.
+        let e = stderr(&o);
+        assert!(
+            e.contains("are the positions in metres and the times in seconds?")
+                || e.contains("5.0 kn if t_s were minutes: t_s in minutes?"),
+            "{e}"
+        );
+        assert!(!out.exists(), "a refused file wrote estimates");
+    }
     let b = rewrite(dir.path(), "min.csv", false, |t, d| (t / 60.0, d));
     caught(
         &b,
