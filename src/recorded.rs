@@ -281,10 +281,11 @@ pub fn measure_csv<R>(e: &Engagement, draw: &RunDraw<R>, with_sensor: bool) -> S
         out.push_str(",sensor_x_m,sensor_y_m");
     }
     out.push('\n');
-    let ship = e.geometry.poses(SensorModel::Ship);
+    let geometry = e.geometry_of(draw);
+    let ship = geometry.poses(SensorModel::Ship);
     for (k, sp) in ship.iter().enumerate() {
         let x = &draw.truth[k];
-        let s = e.geometry.truth[k].position;
+        let s = geometry.truth[k].position;
         let mut vals = vec![
             e.times[k],
             units::math_rad_to_nautical_deg_180(draw.bearings[k]),

@@ -15,6 +15,14 @@
 //! Truth bearings always come from the *true* sensor: the truth cable model's array CG for a
 //! towed array, the ship for a hull-mounted sensor. With a hull-mounted sensor every model
 //! puts the sensor at the ship: there is no cable.
+//!
+//! With a `[truth_spread]` table each run has a truth of its own ([`RunTruth`]: a current,
+//! drag factors, navigation errors), the truth array from [`truth_poses`] and the models'
+//! poses along the navigated ship track.
+
+mod spread;
+
+pub use spread::{RunTruth, SpreadPart, TruthDraw, spread_rng, truth_poses};
 
 use nalgebra::Vector2;
 
@@ -92,6 +100,19 @@ fn towed_poses(
     // The cable model starts straight-trailing at its first time: start it at t = 0 (or
     // the first sample if earlier) so that the sample times see a settled chain.
     let t0 = times.first().copied().unwrap_or(0.0).min(0.0);
+    towed_poses_from(model, ship, times, kind, settings, t0)
+}
+
+/// [`towed_poses`] with the cable started straight-trailing at `t0` (at or before the first
+/// sample).
+fn towed_poses_from(
+    model: &ChainModel,
+    ship: &dyn Trajectory,
+    times: &[f64],
+    kind: TowModel,
+    settings: &IntegratorSettings,
+    t0: f64,
+) -> Result<Vec<SensorPose>> {
     let mut all: Vec<f64> = Vec::with_capacity(times.len() + 1);
     if times.first().is_some_and(|&t| t > t0) {
         all.push(t0);

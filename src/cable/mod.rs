@@ -23,7 +23,8 @@ pub use chain3d::{ArrayPose3, Chain3Model, Chart, Workspace3};
 pub use from_scenario::chain_model_from;
 pub use integrate::{Method, OdeSystem, Stats};
 pub use sim::{
-    CableRun, ChainSystem, IntegratorSettings, Sample, simulate, straight_initial_state,
+    CableRun, ChainSystem, IntegratorSettings, Sample, flow_aligned_initial_state, simulate,
+    simulate_from, straight_initial_state,
 };
 pub use sim3d::{
     ArrayTrack3, Cable3Run, Chain3System, Sample3, Start3, array_track3, initial_state3, simulate3,

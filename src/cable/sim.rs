@@ -116,6 +116,22 @@ pub fn straight_initial_state(model: &ChainModel, ship_at_t0: &ShipState) -> Vec
     y
 }
 
+/// The straight state along the flow: every link behind the tow point along the reverse of
+/// the ship's velocity *through the water* `v - c` at `t0` (`c` the model's current), at rest
+/// relative to the ship. On a straight constant-velocity tow in a uniform current it is an
+/// exact equilibrium of the planar chain: every point moves with the ship, the relative
+/// flow `v - c` is along every link, so the normal drag vanishes and the tangential drag is
+/// carried as tension (docs/physics.md). Without a current it is
+/// [`straight_initial_state`].
+pub fn flow_aligned_initial_state(model: &ChainModel, ship_at_t0: &ShipState) -> Vec<f64> {
+    let rel = ship_at_t0.vel - model.current();
+    let behind = rel.y.atan2(rel.x) + std::f64::consts::PI;
+    let n = model.len();
+    let mut y = vec![0.0; 2 * n];
+    y[..n].fill(behind);
+    y
+}
+
 /// One recorded instant of a simulation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sample {
@@ -180,13 +196,53 @@ pub fn simulate(
         ));
     }
     let y0 = straight_initial_state(model, &ship.state(t0));
+    simulate_from(model, ship, times, settings, &y0)
+}
+
+/// [`simulate`] from the state `y0 = [theta; thetadot]` at `times[0]` (sorted, strictly
+/// increasing times).
+pub fn simulate_from(
+    model: &ChainModel,
+    ship: &dyn Trajectory,
+    times: &[f64],
+    settings: &IntegratorSettings,
+    y0: &[f64],
+) -> Result<CableRun> {
+    let Some(&t0) = times.first() else {
+        return Ok(CableRun {
+            samples: Vec::new(),
+            stats: Stats::default(),
+        });
+    };
+    if times
+        .windows(2)
+        .any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
+    {
+        return Err(Error::invalid(
+            "simulation",
+            "times",
+            "output times must increase strictly",
+        ));
+    }
+    if y0.len() != 2 * model.len() {
+        return Err(Error::invalid(
+            "simulation",
+            "initial state",
+            format!(
+                "must hold {} angles and {} rates (got {} values)",
+                model.len(),
+                model.len(),
+                y0.len()
+            ),
+        ));
+    }
     let mut sys = ChainSystem::new(model, ship, settings.max_angular_rate);
     let n = model.len();
     let mut samples = Vec::with_capacity(times.len());
     let stats = integrate::integrate(
         &mut sys,
         t0,
-        &y0,
+        y0,
         ship.breakpoints(),
         times,
         settings.method,

@@ -97,7 +97,7 @@ pub fn run(a: &PlanArgs) -> anyhow::Result<()> {
         .times
         .partition_point(|&t| t <= t_d + 1e-9)
         .saturating_sub(1);
-    let s_d = e.geometry.poses(sensor)[k_d].position;
+    let s_d = e.geometry_of(&draw).poses(sensor)[k_d].position;
     let d = est.position() - s_d;
     let sd_r = {
         let u = d / d.norm();

@@ -9,6 +9,12 @@
 //! mean range is drawn about the true range from the sensor position *that tracker assumes*
 //! (docs/tracking.md, *The prior*), from the same normals.
 //!
+//! With a scenario `[truth_spread]` ([`crate::sensor::RunTruth`]) a run also draws its own
+//! truth cable and navigation errors, from streams derived from the run's
+//! ([`crate::sensor::spread_rng`]) so that nothing of the above moves: the run's sensor
+//! poses ([`RunDraw::geometry`]) replace the engagement's nominal ones for its bearings,
+//! its trackers and its bound.
+//!
 //! # Example
 //!
 //! Trackers are [`Tracker`] trait objects, the built-in ones (configured from the scenario,
@@ -39,7 +45,7 @@ use rand::Rng;
 use crate::error::{Error, Result};
 use crate::metrics::{self, RunMetrics, TrackLoss};
 use crate::scenario::{PriorMeans, Scenario};
-use crate::sensor::{SensorGeometry, SensorModel};
+use crate::sensor::{RunTruth, SensorGeometry, SensorModel};
 use crate::tracking::{
     BearingMeasurement, BearingModel, BearingPrior, Ekf, FilterFailure, NearlyConstantVelocity,
     PriorDraw, RunStream, StateMatrix, StateVector, TrackContext, TrackPoint, Tracker,
@@ -89,6 +95,9 @@ pub struct RunDraw<R> {
     /// [`Engagement::draw_run`]; `RunStream { seed: 0, run: 0 }` after [`Engagement::draw`]
     /// from a generator of the caller's.
     pub stream: RunStream,
+    /// The run's own sensor poses when the engagement's truth is drawn per run
+    /// ([`Engagement::spread`]); `None`: the engagement's ([`Engagement::geometry_of`]).
+    pub geometry: Option<std::sync::Arc<SensorGeometry>>,
 }
 
 /// What one tracker x sensor-model pair of a run produced.
@@ -130,6 +139,9 @@ pub struct Engagement {
     pub filters: Filters,
     /// The built-in trackers, configured from the scenario ([`registry::BUILTINS`]).
     pub builtins: Builtins,
+    /// The per-run truth of the scenario's `[truth_spread]` (`None`: every run has the
+    /// nominal truth of [`Engagement::geometry`]).
+    pub spread: Option<std::sync::Arc<RunTruth>>,
 }
 
 /// The initiation prior of a scenario's `[tracker]` table, with the `[sensor]` bearing
@@ -152,13 +164,30 @@ pub fn scenario_prior(sc: &Scenario) -> Result<BearingPrior> {
 impl Engagement {
     /// Builds the engagement of a scenario (its ship, sensor, target and tracker tables).
     pub fn from_scenario(sc: &Scenario) -> Result<Engagement> {
-        let ship = sc.trajectory()?;
+        let ship: std::sync::Arc<dyn crate::ship::Trajectory> = sc.trajectory()?.into();
         let geometry = SensorGeometry::new(sc, ship.as_ref())?;
-        Engagement::with_geometry(sc, geometry)
+        let mut e = Engagement::build(sc, geometry)?;
+        e.spread = RunTruth::from_scenario(sc, ship)?.map(std::sync::Arc::new);
+        Ok(e)
     }
 
     /// Builds the engagement with given sensor poses (e.g. along another ship trajectory).
+    /// A scenario whose `[truth_spread]` draws anything is refused: its per-run truth is
+    /// defined along the scenario's own ship track ([`Engagement::from_scenario`]).
     pub fn with_geometry(sc: &Scenario, geometry: SensorGeometry) -> Result<Engagement> {
+        if sc.truth_spread.as_ref().is_some_and(|s| !s.is_zero()) {
+            return Err(Error::invalid(
+                &sc.source.name,
+                "truth_spread",
+                "a per-run truth spread is defined along the scenario's own ship track: the \
+                 engagement along another track (the closed loop of mc --plan) does not \
+                 support it yet; set every spread of [truth_spread] to zero or remove it",
+            ));
+        }
+        Engagement::build(sc, geometry)
+    }
+
+    fn build(sc: &Scenario, geometry: SensorGeometry) -> Result<Engagement> {
         let tg = sc.target_spec()?;
         let sensor = sc.sensor_spec()?;
         let tr = &sc.tracker;
@@ -191,7 +220,14 @@ impl Engagement {
             },
             filters: Filters::from_scenario(sc)?,
             builtins: Builtins::from_scenario(sc)?,
+            spread: None,
         })
+    }
+
+    /// The sensor poses of a run: its own when the truth is drawn per run, else the
+    /// engagement's [`Engagement::geometry`].
+    pub fn geometry_of<'a, R>(&'a self, draw: &'a RunDraw<R>) -> &'a SensorGeometry {
+        draw.geometry.as_deref().unwrap_or(&self.geometry)
     }
 
     /// Number of samples.
@@ -218,15 +254,19 @@ impl Engagement {
     /// stream ([`run_rng`]), with the run's identity recorded for trackers that draw random
     /// numbers. The same run as `mc --seed`, `measure`, `plot` and `plan`.
     pub fn draw_run(&self, seed: u64, run: u64) -> Result<RunDraw<rand_chacha::ChaCha8Rng>> {
-        let mut draw = self.draw(&mut run_rng(seed, run))?;
-        draw.stream = RunStream { seed, run };
-        Ok(draw)
+        self.draw_with(&mut run_rng(seed, run), RunStream { seed, run })
     }
 
     /// Draws one run's truth and bearings from `rng` (see the module docs for the order).
     /// The draw's [`RunDraw::stream`] is `RunStream { seed: 0, run: 0 }`; use
     /// [`Engagement::draw_run`] for run `run` of a study.
+    /// With a truth spread the run's truth is drawn from the streams of seed 0, run 0
+    /// ([`crate::sensor::spread_rng`]).
     pub fn draw<R: Rng + Clone>(&self, rng: &mut R) -> Result<RunDraw<R>> {
+        self.draw_with(rng, RunStream { seed: 0, run: 0 })
+    }
+
+    fn draw_with<R: Rng + Clone>(&self, rng: &mut R, stream: RunStream) -> Result<RunDraw<R>> {
         use rand_distr::{Distribution, StandardNormal};
         let truth = truth::random_trajectory(&self.truth_motion, &self.target0, &self.times, rng)?;
         let noise: Vec<f64> = (0..self.times.len())
@@ -237,7 +277,15 @@ impl Engagement {
             noise,
             bearings: Vec::new(),
             prior_rng: rng.clone(),
-            stream: RunStream { seed: 0, run: 0 },
+            stream,
+            geometry: match &self.spread {
+                Some(s) => Some(std::sync::Arc::new(s.geometry(
+                    &self.geometry,
+                    stream.seed,
+                    stream.run,
+                )?)),
+                None => None,
+            },
         };
         draw.bearings = self.bearings_of(&draw);
         Ok(draw)
@@ -248,7 +296,7 @@ impl Engagement {
     pub fn bearings_of<R>(&self, draw: &RunDraw<R>) -> Vec<f64> {
         draw.truth
             .iter()
-            .zip(&self.geometry.truth)
+            .zip(&self.geometry_of(draw).truth)
             .zip(&draw.noise)
             .map(|((x, s), n)| {
                 let z = truth::true_bearing(&Vector2::new(x[0], x[1]), &s.position);
@@ -261,6 +309,7 @@ impl Engagement {
     /// same noise and prior draws, bearings recomputed at this engagement's true sensor.
     pub fn redraw<R: Clone>(&self, draw: &RunDraw<R>) -> RunDraw<R> {
         let mut d = draw.clone();
+        d.geometry = None;
         d.bearings = self.bearings_of(draw);
         d
     }
@@ -312,7 +361,7 @@ impl Engagement {
         draw: &RunDraw<R>,
         sensor: SensorModel,
     ) -> Result<Vec<BearingMeasurement>> {
-        let poses = self.geometry.poses(sensor);
+        let poses = self.geometry_of(draw).poses(sensor);
         draw.bearings
             .iter()
             .zip(poses)
@@ -331,7 +380,7 @@ impl Engagement {
                 Ok(self.prior.with_range_speed(range_m, speed_mps))
             }
             PriorMode::Drawn(d) => {
-                let s0 = self.geometry.poses(sensor)[0].position;
+                let s0 = self.geometry_of(draw).poses(sensor)[0].position;
                 let x0 = &draw.truth[0];
                 let r_true = (Vector2::new(x0[0], x0[1]) - s0).norm();
                 let s_true = x0[2].hypot(x0[3]);
@@ -386,7 +435,12 @@ impl Engagement {
     /// The run's bearing-information terms `H^T R^-1 H` at the truth relative to the *true*
     /// sensor (zero at k = 0), for the PCRLB's expectation over the truth ensemble.
     pub fn information_terms<R>(&self, draw: &RunDraw<R>) -> Result<Vec<StateMatrix>> {
-        let sensors: Vec<Vector2<f64>> = self.geometry.truth.iter().map(|p| p.position).collect();
+        let sensors: Vec<Vector2<f64>> = self
+            .geometry_of(draw)
+            .truth
+            .iter()
+            .map(|p| p.position)
+            .collect();
         metrics::bearing_information_terms(&draw.truth, &sensors, self.bearing_sd)
     }
 

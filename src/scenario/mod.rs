@@ -63,12 +63,23 @@
 //! keep_out_m = 500.0            # minimum range to the estimated target; default 500
 //! # sea_room_m = [[-5000.0, -5000.0], [8000.0, -5000.0], [8000.0, 5000.0], [-5000.0, 5000.0]]
 //! criterion = "a"               # "a" (default) | "d"
+//!
+//! [truth_spread]                # optional: each run's truth drawn about the nominal one
+//! current_speed_kn = [0.0, 0.5] # added current's speed, uniform [min, max]; default [0, 0]
+//! current_toward_deg = [0.0, 360.0]  # its direction, uniform; default [0, 360]
+//! cdn_log_sd = 0.2              # sd of ln(factor) on each section's cdn; default 0
+//! cdt_log_sd = 0.3              # the same on cdt; default 0
+//! nav_fix_sd_m = 3.0            # white noise of the navigation fixes, per axis; default 0
+//! nav_bias_sd_m = 2.0           # their Gauss-Markov bias, per axis; default 0
+//! nav_bias_time_s = 600.0       # its correlation time (> 0); default 600
+//! nav_fix_interval_s = 1.0      # fix interval (> 0); default 1
+//! spin_up_s = 0.0               # the per-run truth cable starts this long earlier; default 0
 //! ```
 //!
 //! # Layout
 //! One file per table, each holding that table's schema, its defaults and its validation:
 //! [`water`], [`ship`] (with the legs), [`cable`], [`integrator`], [`simulation`],
-//! [`target`], [`sensor`], [`tracker`] and [`planner`]; this file holds the [`Scenario`]
+//! [`target`], [`sensor`], [`tracker`], [`planner`] and [`spread`] (`[truth_spread]`); this file holds the [`Scenario`]
 //! itself, loading, the embedded default ([`PAPER_TOML`]) and the shared validation helpers
 //! (every message names the field by its dotted path). A table whose keys are all optional
 //! takes its defaults from its `Default` impl (serde's container default), so each default
@@ -103,6 +114,7 @@ pub mod planner;
 pub mod sensor;
 pub mod ship;
 pub mod simulation;
+pub mod spread;
 pub mod target;
 pub mod tracker;
 pub mod trackers;
@@ -114,6 +126,7 @@ pub use planner::{Criterion, PlannerSpec, convex_polygon_orientation};
 pub use sensor::{SensorMount, SensorSpec};
 pub use ship::{Leg, LegSpec, ResolvedLeg, ShipSpec, TurnDirection, resolve_legs};
 pub use simulation::{SimulationSpec, regular_times};
+pub use spread::TruthSpreadSpec;
 pub use target::TargetSpec;
 pub use tracker::{PriorMeans, SigmaPointsSpec, TrackerCableSpec, TrackerSpec, UkfSpec};
 pub use trackers::{BankSpec, GsCkfSpec, MapSpec, MpEkfSpec, PfSpec};
@@ -181,6 +194,10 @@ pub struct Scenario {
     /// The manoeuvre planner's settings (optional; defaults when absent).
     #[serde(default)]
     pub planner: Option<PlannerSpec>,
+    /// The spread of the per-run truth (optional; absent or all zero: every run has the
+    /// nominal truth). Not written when every spread is zero.
+    #[serde(default, skip_serializing_if = "TruthSpreadSpec::skip")]
+    pub truth_spread: Option<TruthSpreadSpec>,
     /// Where the file came from (for messages and relative paths); not part of the file.
     #[serde(skip)]
     pub source: Source,
@@ -266,6 +283,9 @@ impl Scenario {
             sensor.validate(&self.table("sensor"))?;
         }
         self.tracker.validate(&self.table("tracker"))?;
+        if let Some(spread) = &self.truth_spread {
+            spread.validate(&self.table("truth_spread"))?;
+        }
         match &self.planner {
             Some(planner) => planner.validate(&self.table("planner")),
             None => Ok(()),

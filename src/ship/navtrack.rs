@@ -122,8 +122,49 @@ impl NavTrack {
                 (0.5 * (lo + hi)).exp()
             }
         };
-        let x = smoothing_spline(&t, &xs, lambda);
-        let y = smoothing_spline(&t, &ys, lambda);
+        Ok(NavTrack::build(t, &xs, &ys, lambda))
+    }
+
+    /// Builds the track from fixes `(t_s, x_m, y_m)` with strictly increasing times and a
+    /// given smoothing parameter `lambda >= 0` (0 interpolates), for many tracks of the same
+    /// noise and spacing (what [`NavTrack::new`] chose for one of them, [`NavTrack::lambda`]).
+    pub fn with_lambda(
+        fixes: &[(f64, f64, f64)],
+        lambda: f64,
+    ) -> std::result::Result<Self, FieldError> {
+        if fixes.len() < 2 {
+            return Err(FieldError::new(
+                "rows",
+                format!(
+                    "a navigation track needs at least 2 fixes (got {})",
+                    fixes.len()
+                ),
+            ));
+        }
+        if let Some(i) = fixes
+            .windows(2)
+            .position(|w| w[1].0.partial_cmp(&w[0].0) != Some(std::cmp::Ordering::Greater))
+        {
+            return Err(FieldError::new(
+                format!("rows[{}].t_s", i + 1),
+                "times must increase strictly",
+            ));
+        }
+        if !(lambda.is_finite() && lambda >= 0.0) {
+            return Err(FieldError::new(
+                "lambda",
+                format!("must be a finite smoothing parameter >= 0 (got {lambda})"),
+            ));
+        }
+        let t: Vec<f64> = fixes.iter().map(|f| f.0).collect();
+        let xs: Vec<f64> = fixes.iter().map(|f| f.1).collect();
+        let ys: Vec<f64> = fixes.iter().map(|f| f.2).collect();
+        Ok(NavTrack::build(t, &xs, &ys, lambda))
+    }
+
+    fn build(t: Vec<f64>, xs: &[f64], ys: &[f64], lambda: f64) -> NavTrack {
+        let x = smoothing_spline(&t, xs, lambda);
+        let y = smoothing_spline(&t, ys, lambda);
         let mut track = NavTrack {
             t,
             x,
@@ -132,7 +173,7 @@ impl NavTrack {
             lambda,
         };
         track.tabulate_distance();
-        Ok(track)
+        track
     }
 
     /// Reads a CSV with columns `t_s,x_m,y_m` (others ignored) and builds the track.
