@@ -135,8 +135,19 @@ enum Planned {
 }
 
 impl ClosedLoop {
-    /// The closed loop of a scenario (its `[planner]` table or the defaults).
+    /// The closed loop of a scenario (its `[planner]` table or the defaults). A scenario
+    /// whose `[truth_spread]` draws anything is refused: its per-run truth is defined along
+    /// the scenario's own ship track, not along the plans.
     pub fn new(scenario: &crate::scenario::Scenario) -> Result<ClosedLoop> {
+        if scenario.truth_spread.as_ref().is_some_and(|s| !s.is_zero()) {
+            return Err(Error::invalid(
+                &scenario.source.name,
+                "truth_spread",
+                "the closed loop (mc --plan) flies the planned ship tracks, along which no \
+                 per-run truth is defined yet: set every spread of [truth_spread] to zero or \
+                 remove the table to plan",
+            ));
+        }
         Ok(ClosedLoop {
             scenario: scenario.clone(),
             planner: crate::planner::Planner::from_scenario(scenario)?,

@@ -234,7 +234,12 @@ impl RunTruth {
 
     /// The sensor geometry of run `run` of seed `seed`: `nominal` (the engagement's) with
     /// what the spread makes random recomputed (module docs).
-    pub fn geometry(&self, nominal: &SensorGeometry, seed: u64, run: u64) -> Result<SensorGeometry> {
+    pub fn geometry(
+        &self,
+        nominal: &SensorGeometry,
+        seed: u64,
+        run: u64,
+    ) -> Result<SensorGeometry> {
         let d = self.draw(seed, run);
         let times = &nominal.times;
         let t0 = times.first().copied().unwrap_or(0.0).min(0.0);
@@ -257,8 +262,20 @@ impl RunTruth {
                     SensorMount::Hull => [ship.clone(), ship.clone(), ship],
                     SensorMount::Towed => [
                         ship,
-                        towed_poses(&self.tracker_chain, &nav, times, TowModel::Wake, &self.settings)?,
-                        towed_poses(&self.tracker_chain, &nav, times, TowModel::Cable, &self.settings)?,
+                        towed_poses(
+                            &self.tracker_chain,
+                            &nav,
+                            times,
+                            TowModel::Wake,
+                            &self.settings,
+                        )?,
+                        towed_poses(
+                            &self.tracker_chain,
+                            &nav,
+                            times,
+                            TowModel::Cable,
+                            &self.settings,
+                        )?,
                     ],
                 }
             }
