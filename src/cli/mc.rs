@@ -1,6 +1,7 @@
 //! `towed-tma mc`: a Monte Carlo study, its table on standard output and its files in a
 //! directory.
 
+use std::fmt::Write as _;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
@@ -60,18 +61,26 @@ fn parse_shard(s: &str) -> towed_tma::Result<(u64, u64)> {
     Ok((i, k))
 }
 
-/// The progress bar over `n` runs, hidden with --quiet or when standard error is not a
-/// terminal.
-fn progress_bar(quiet: bool, n: u64) -> indicatif::ProgressBar {
+/// The progress bar over `n` runs on `threads` worker threads, hidden with --quiet or when
+/// standard error is not a terminal. Beside the elapsed and remaining time it reports the
+/// per-run cost: the wall time per finished run, and that times the threads (the thread
+/// time a run costs while every thread is busy).
+fn progress_bar(quiet: bool, n: u64, threads: usize) -> indicatif::ProgressBar {
     if quiet || !std::io::stderr().is_terminal() {
         return indicatif::ProgressBar::hidden();
     }
     let b = indicatif::ProgressBar::new(n);
+    let per_run = move |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+        let done = s.pos().max(1) as f64;
+        let ms = s.elapsed().as_secs_f64() * 1e3 / done;
+        let _ = write!(w, "{ms:.1} ms/run ({:.1} thread-ms)", ms * threads as f64);
+    };
     b.set_style(
         indicatif::ProgressStyle::with_template(
-            "{bar:40} {pos}/{len} runs, {elapsed} elapsed, {eta} left",
+            "{bar:40} {pos}/{len} runs, {elapsed} elapsed, {per_run}, {eta} left",
         )
-        .expect("valid template"),
+        .expect("valid template")
+        .with_key("per_run", per_run),
     );
     b
 }
@@ -117,7 +126,10 @@ pub fn run(a: &McArgs) -> anyhow::Result<()> {
     } else {
         None
     };
-    let bar = progress_bar(a.quiet, runs.end - runs.start);
+    let threads = a.threads.unwrap_or_else(|| {
+        std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+    });
+    let bar = progress_bar(a.quiet, runs.end - runs.start, threads);
     let accum = montecarlo::run_study_closed(
         &engagement,
         &spec,
