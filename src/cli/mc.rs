@@ -1,7 +1,6 @@
 //! `towed-tma mc`: a Monte Carlo study, its table on standard output and its files in a
 //! directory.
 
-use std::fmt::Write as _;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
