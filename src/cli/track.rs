@@ -9,7 +9,11 @@ use towed_tma::recorded::{self, RecordedBearings, SensorChoice, plausibility};
 use towed_tma::scenario::Scenario;
 use towed_tma::sensor::SensorModel;
 
-use super::common::{CsvOutArg, DEFAULT_FILTER, ScenarioArg, SensorArg, tracker_name};
+use towed_tma::tracking::RunStream;
+
+use super::common::{
+    CsvOutArg, DEFAULT_FILTER, ParticlesArg, ScenarioArg, SensorArg, tracker_name,
+};
 use super::track_checks;
 use super::track_tuning::TuningArgs;
 
@@ -33,13 +37,25 @@ pub struct TrackArgs {
     /// minutes in t_s, a mean NIS far from 1) into errors: exit 2, nothing written.
     #[arg(long)]
     strict: bool,
+    /// Seed of the random stream a tracker that draws random numbers (pf) is given, as in
+    /// `mc --seed` (default 0).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Run index of that stream, as a run of `mc` (default 0): `--seed 1 --run 7` gives pf
+    /// the numbers it draws in run 7 of `mc --seed 1`.
+    #[arg(long)]
+    run: Option<u64>,
+    #[command(flatten)]
+    particles: ParticlesArg,
     #[command(flatten)]
     out: CsvOutArg,
 }
 
 /// Runs `track`: reads --bearings, runs the filter and writes the estimates to --out.
 pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
-    let scenario = a.scenario.load()?;
+    let mut scenario = a.scenario.load()?;
+    a.particles
+        .apply("track", &mut scenario, [a.filter.as_str()]);
     let input = RecordedBearings::from_path(&a.bearings)?;
     let sensor = match a.sensor.map(SensorArg::model) {
         Some(Some(m)) => SensorChoice::Model(m),
@@ -57,7 +73,13 @@ pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
     let tracker = registry::builtin_tracker(&a.filter, &sc)?;
     let mut findings = plausibility::input_checks(&sc, &input);
     track_checks::refuse_if_strict(&findings, a.strict, &input.name)?;
-    let t = recorded::track_recorded(&sc, &input, tracker.as_ref(), sensor, pins)?;
+    let stream = RunStream {
+        seed: a.seed.unwrap_or(0),
+        run: a.run.unwrap_or(0),
+    };
+    let random = registry::builtin(&a.filter).is_some_and(|b| b.random);
+    let t =
+        recorded::track_recorded_with_stream(&sc, &input, tracker.as_ref(), sensor, pins, stream)?;
     findings.extend(plausibility::run_checks(
         &sc,
         &input,
@@ -72,6 +94,24 @@ pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
         "{}",
         assumptions(&sc, &input, &a.filter, sensor, &a.tuning)?
     );
+    if random {
+        eprintln!(
+            "track: {} drew its random numbers from the stream of seed {}, run {}{}",
+            a.filter,
+            stream.seed,
+            stream.run,
+            if a.seed.is_none() && a.run.is_none() {
+                " (the default; choose with --seed and --run)"
+            } else {
+                ""
+            }
+        );
+    } else if a.seed.is_some() || a.run.is_some() {
+        eprintln!(
+            "track: --seed and --run have no effect: {} draws no random numbers",
+            a.filter
+        );
+    }
     track_checks::warn(&findings, &input.name);
     Ok(())
 }
