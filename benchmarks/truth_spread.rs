@@ -31,9 +31,10 @@ fn parts(c: &mut Criterion) {
     let rt = RunTruth::from_scenario(&sc, ship.clone()).unwrap().unwrap();
     let times = sc.sample_times().unwrap();
     let settings = sc.integrator_settings();
-    let tracker = sc.tracker_chain_model();
+    let tracker = sc.tracker_cable_model().unwrap();
+    let tracker_settings = sc.tracker_integrator_settings();
     let d = rt.draw(1, 7);
-    let chain = rt.truth_chain(&d);
+    let chain = rt.truth_chain(&d).unwrap();
     let nav = rt.navigated_track(&d).unwrap().unwrap();
     let mut g = c.benchmark_group("truth_spread_run");
     g.sample_size(20);
@@ -45,16 +46,19 @@ fn parts(c: &mut Criterion) {
         b.iter(|| black_box(truth_poses(&chain, ship.as_ref(), &times, &settings, 0.0).unwrap()))
     });
     g.bench_function("tracker_cable_along_nav", |b| {
-        b.iter(|| {
-            black_box(
-                cable::array_track(&tracker, &nav, &times, TowModel::Cable, &settings).unwrap(),
-            )
-        })
+        b.iter(|| black_box(tracker.track(&nav, &times, &tracker_settings).unwrap()))
     });
     g.bench_function("wake_along_nav", |b| {
         b.iter(|| {
             black_box(
-                cable::array_track(&tracker, &nav, &times, TowModel::Wake, &settings).unwrap(),
+                cable::array_track(
+                    tracker.planar(),
+                    &nav,
+                    &times,
+                    TowModel::Wake,
+                    &tracker_settings,
+                )
+                .unwrap(),
             )
         })
     });

@@ -103,7 +103,7 @@ fn a_current_moves_the_truth_array_as_the_steady_force_balance_predicts() {
         let c = units::velocity_from_nautical(units::knots_to_mps(0.5), toward);
         let chain = cable::chain_model_from(&sc.cable, sc.water.density_kg_m3, c);
         let still = cable::chain_model_from(&sc.cable, sc.water.density_kg_m3, Vector2::zeros());
-        let settings = sc.integrator_settings();
+        let settings = sc.integrator_settings_for(2);
         let times: Vec<f64> = (0..=60).map(|i| 60.0 * i as f64).collect();
         // The displacement the balance predicts: for a cross current 5.7 deg of the 860 m to
         // the CG, 85.6 m.
@@ -117,7 +117,9 @@ fn a_current_moves_the_truth_array_as_the_steady_force_balance_predicts() {
         );
         // From the flow-aligned start (what a run's truth starts from) the chain stays in the
         // balance: the equations' right-hand side vanishes there, so only round-off moves it.
-        let poses = truth_poses(&chain, &ship, &times, &settings, 0.0).unwrap();
+        // The planar chain (`dimensions = 2`): the closed form is the planar balance.
+        let planar = cable::CableModel::Planar(chain.clone());
+        let poses = truth_poses(&planar, &ship, &times, &settings, 0.0).unwrap();
         for p in &poses {
             let err = (p.position - steady_cg(&chain, &ship, p.t)).norm();
             assert!(err < 1e-6, "toward {toward}: t = {} s, {err:.3e} m", p.t);
@@ -229,7 +231,7 @@ fn the_scenario_integrator_is_accurate_for_the_per_run_truth() {
     let target = tracking::truth::nominal_trajectory(&e.truth_motion, &e.target0, &times);
     let sd = e.bearing_sd;
     for run in 0..3 {
-        let chain = spread.truth_chain(&spread.draw(1, run));
+        let chain = spread.truth_chain(&spread.draw(1, run)).unwrap();
         let fast = truth_poses(
             &chain,
             ship.as_ref(),

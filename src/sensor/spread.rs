@@ -35,8 +35,9 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
-use super::{SensorGeometry, SensorPose, ship_poses, towed_poses};
-use crate::cable::{self, ChainModel, IntegratorSettings, TowModel};
+use super::{SensorGeometry, SensorModel, SensorPose, model_poses};
+use crate::cable::sim3d::{Start3, array_track3};
+use crate::cable::{self, CableModel, IntegratorSettings};
 use crate::error::{Error, Result};
 use crate::scenario::{CableSpec, Scenario, SensorMount, TruthSpreadSpec};
 use crate::ship::{NavTrack, Trajectory};
@@ -81,14 +82,16 @@ pub struct TruthDraw {
 /// from, built once per engagement.
 pub struct RunTruth {
     spread: TruthSpreadSpec,
+    /// The scenario (its water, gravity and tow depth build each run's truth model).
+    scenario: Scenario,
     cable: CableSpec,
-    rho: f64,
     base_current: Vector2<f64>,
-    tracker_chain: ChainModel,
+    tracker_model: CableModel,
     ship: Arc<dyn Trajectory>,
     times: Vec<f64>,
     mount: SensorMount,
     settings: IntegratorSettings,
+    tracker_settings: IntegratorSettings,
     source: String,
     /// The navigated tracks' smoothing parameter (module docs).
     nav_lambda: f64,
@@ -114,14 +117,15 @@ impl RunTruth {
         };
         let mut truth = RunTruth {
             spread: spread.clone(),
+            scenario: sc.clone(),
             cable: sc.cable.clone(),
-            rho: sc.water.density_kg_m3,
             base_current: sc.current(),
-            tracker_chain: sc.tracker_chain_model(),
+            tracker_model: sc.tracker_cable_model()?,
             ship,
             times: sc.sample_times()?,
             mount: sc.sensor_spec()?.mount,
             settings: sc.integrator_settings(),
+            tracker_settings: sc.tracker_integrator_settings(),
             source: sc.source.name.clone(),
             nav_lambda: 0.0,
         };
@@ -206,9 +210,10 @@ impl RunTruth {
         }
     }
 
-    /// The truth chain of a draw: the scenario's `[cable]` with each section's `cdn` and
-    /// `cdt` multiplied by the draw's factors, in the draw's current.
-    pub fn truth_chain(&self, d: &TruthDraw) -> ChainModel {
+    /// The truth chain of a draw: the scenario's `[cable]` in its `dimensions` (the planar
+    /// chain or the 3-D chain of [`Scenario::cable_model_with`]) with each section's `cdn`
+    /// and `cdt` multiplied by the draw's factors, in the draw's current.
+    pub fn truth_chain(&self, d: &TruthDraw) -> Result<CableModel> {
         let mut spec = self.cable.clone();
         for ((sec, fnn), ft) in spec
             .sections
@@ -219,7 +224,8 @@ impl RunTruth {
             sec.cdn *= fnn;
             sec.cdt *= ft;
         }
-        cable::chain_model_from(&spec, self.rho, d.current)
+        self.scenario
+            .cable_model_with(&spec, self.cable.dimensions, d.current)
     }
 
     /// The navigated ship track of a draw (`None` without a navigation spread).
@@ -245,7 +251,7 @@ impl RunTruth {
         let t0 = times.first().copied().unwrap_or(0.0).min(0.0);
         let truth = if self.spread.cable_random() && self.mount == SensorMount::Towed {
             truth_poses(
-                &self.truth_chain(&d),
+                &self.truth_chain(&d)?,
                 self.ship.as_ref(),
                 times,
                 &self.settings,
@@ -257,27 +263,21 @@ impl RunTruth {
         let assumed = match self.navigated_track(&d)? {
             None => nominal.assumed.clone(),
             Some(nav) => {
-                let ship = ship_poses(&nav, times);
-                match self.mount {
-                    SensorMount::Hull => [ship.clone(), ship.clone(), ship],
-                    SensorMount::Towed => [
-                        ship,
-                        towed_poses(
-                            &self.tracker_chain,
-                            &nav,
-                            times,
-                            TowModel::Wake,
-                            &self.settings,
-                        )?,
-                        towed_poses(
-                            &self.tracker_chain,
-                            &nav,
-                            times,
-                            TowModel::Cable,
-                            &self.settings,
-                        )?,
-                    ],
-                }
+                let pose = |m| {
+                    model_poses(
+                        m,
+                        self.mount,
+                        &self.tracker_model,
+                        &nav,
+                        times,
+                        &self.tracker_settings,
+                    )
+                };
+                [
+                    pose(SensorModel::Ship)?,
+                    pose(SensorModel::Wake)?,
+                    pose(SensorModel::Cable)?,
+                ]
             }
         };
         Ok(SensorGeometry {
@@ -289,13 +289,15 @@ impl RunTruth {
     }
 }
 
-/// The true sensor poses at `times` (strictly increasing) of the array of `chain` towed
-/// behind `ship`, the chain integrated from the flow-aligned straight state
+/// The true sensor poses at `times` (strictly increasing) of the array of `model` towed
+/// behind `ship`, the chain started at `start_s` (at or before `times[0]`) in its
+/// equilibrium there: the 3-D chain settled ([`Start3::Settled`], the exact equilibrium of
+/// the discretised chain at the ship's velocity through the model's current,
+/// [`cable::steady3d::equilibrium`]), the planar chain flow-aligned straight
 /// ([`cable::flow_aligned_initial_state`], the equilibrium of a straight tow in the chain's
-/// current) at `start_s` (at or before `times[0]`): the one function a run's truth array
-/// comes from, so that another truth model (a 3-D chain) replaces it in one place.
+/// current). The one function a run's truth array comes from.
 pub fn truth_poses(
-    chain: &ChainModel,
+    model: &CableModel,
     ship: &dyn Trajectory,
     times: &[f64],
     settings: &IntegratorSettings,
@@ -309,18 +311,40 @@ pub fn truth_poses(
     let Some(&t0) = all.first() else {
         return Ok(Vec::new());
     };
-    let y0 = cable::flow_aligned_initial_state(chain, &ship.state(t0));
-    let run = cable::simulate_from(chain, ship, &all, settings, &y0)?;
     let skip = all.len() - times.len();
-    Ok(run
-        .poses(chain)
-        .iter()
-        .skip(skip)
-        .zip(times)
-        .map(|(p, &t)| SensorPose {
-            t,
-            position: p.cg,
-            heading: p.heading,
-        })
-        .collect())
+    match model {
+        CableModel::Spatial(m) => {
+            let track = array_track3(m, ship, &all, settings, Start3::Settled)?;
+            Ok(track
+                .poses
+                .iter()
+                .skip(skip)
+                .zip(times)
+                .map(|(p, &t)| SensorPose {
+                    t,
+                    position: Vector2::new(p.cg.x, p.cg.y),
+                    heading: p.heading,
+                    depth: p.cg.z,
+                    pitch: p.pitch,
+                })
+                .collect())
+        }
+        CableModel::Planar(chain) => {
+            let y0 = cable::flow_aligned_initial_state(chain, &ship.state(t0));
+            let run = cable::simulate_from(chain, ship, &all, settings, &y0)?;
+            Ok(run
+                .poses(chain)
+                .iter()
+                .skip(skip)
+                .zip(times)
+                .map(|(p, &t)| SensorPose {
+                    t,
+                    position: p.cg,
+                    heading: p.heading,
+                    depth: 0.0,
+                    pitch: 0.0,
+                })
+                .collect())
+        }
+    }
 }
