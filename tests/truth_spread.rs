@@ -4,7 +4,7 @@
 //! do not depend on the trackers, sensor models or threads of a study, nor shift the run's
 //! other draws; a zero navigation spread leaves the trackers' poses exactly the nominal
 //! ones; the scenario's per-run integrator is accurate enough; bad input exits 2 naming
-//! the field.
+//! the field; on the 3-D chain a current turns the truth array with the relative flow.
 
 use std::path::Path;
 use std::process::Command;
@@ -362,4 +362,54 @@ fn bad_spreads_exit_2_naming_the_field() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("truth_spread"), "{err}");
+}
+
+#[test]
+fn a_current_turns_the_3d_truth_array_with_the_relative_flow() {
+    // The 3-D chain's equilibrium depends on the ship's velocity through the water only
+    // (steady3d::equilibrium: v_r = v - c), and it lies in the vertical plane of v_r (the
+    // chain's symmetry about it). So on a straight tow in a current c the 3-D truth array
+    // sits, relative to the tow point, exactly where it sits in still water behind a ship
+    // moving with v - c: same horizontal offset vector, same depth; and it stays there
+    // (started settled, the right-hand side vanishes). Measured: 1.6e-12 m at worst over
+    // the four currents and 30 min; the bound 1e-9 m is round-off over 850 m, a wrong
+    // current or start is metres.
+    let sc = Scenario::paper();
+    let settings = sc.integrator_settings_for(3);
+    let times: Vec<f64> = (0..=30).map(|i| 60.0 * i as f64).collect();
+    let v = units::velocity_from_nautical(units::knots_to_mps(5.0), 140.0);
+    for toward in [50.0, 140.0, 230.0, 95.0] {
+        let c = units::velocity_from_nautical(units::knots_to_mps(0.5), toward);
+        let rel = v - c;
+        let rel_course = units::math_rad_to_nautical_deg(rel.y.atan2(rel.x));
+        let hold = [Leg::Hold { duration_s: 3600.0 }];
+        let sea_ship =
+            Schedule::new(Vector2::zeros(), units::knots_to_mps(5.0), 140.0, &hold).unwrap();
+        let still_ship = Schedule::new(Vector2::zeros(), rel.norm(), rel_course, &hold).unwrap();
+        let sea = sc.cable_model_with(&sc.cable, 3, c).unwrap();
+        let still = sc.cable_model_with(&sc.cable, 3, Vector2::zeros()).unwrap();
+        let a = truth_poses(&sea, &sea_ship, &times, &settings, 0.0).unwrap();
+        let b = truth_poses(&still, &still_ship, &times, &settings, 0.0).unwrap();
+        let mut worst: f64 = 0.0;
+        for (p, q) in a.iter().zip(&b) {
+            let da = p.position - sea_ship.state(p.t).pos;
+            let db = q.position - still_ship.state(q.t).pos;
+            worst = worst.max((da - db).norm()).max((p.depth - q.depth).abs());
+            assert!(
+                (da - db).norm() < 1e-9 && (p.depth - q.depth).abs() < 1e-9,
+                "toward {toward}, t = {} s: {:.3e} m, depth {:.3e} m",
+                p.t,
+                (da - db).norm(),
+                p.depth - q.depth
+            );
+            // Behind the tow point along -(v - c), to round-off.
+            let cross = (da.x * rel.y - da.y * rel.x) / rel.norm();
+            assert!(
+                cross.abs() < 1e-9,
+                "toward {toward}: {cross:.3e} m off -(v - c)"
+            );
+            assert!(da.dot(&rel) < 0.0);
+        }
+        eprintln!("toward {toward}: worst offset or depth difference {worst:.3e} m");
+    }
 }

@@ -20,11 +20,13 @@
 //!    criterion for `sd_fix` on the fixes of run 0 of seed 0 (0, interpolation, when
 //!    `sd_fix = 0`).
 //!
-//! The truth array is the *perturbed* chain (the run's current and drag factors) towed by
-//! the *true* ship, integrated from the straight-trailing state `spin_up_s` before the first
-//! instant ([`truth_poses`]). What the tracker is told comes from the navigated track: the
-//! ship's position, the wake and the tracker's own cable model (`[tracker.cable]`,
-//! integrated along the navigated track). What is not random is not recomputed: without a
+//! The truth array is the *perturbed* chain (the run's current and drag factors) of the
+//! scenario's truth model (`[cable] dimensions`: the 3-D chain or the planar one) towed by
+//! the *true* ship, started in its equilibrium in the run's current `spin_up_s` before the
+//! first instant ([`truth_poses`]: the 3-D chain settled, the planar one flow-aligned). What
+//! the tracker is told comes from the navigated track: the ship's position, the wake and the
+//! tracker's own cable model (`[tracker.cable]` in the tracker's dimensions, with the
+//! tracker's integrator settings, integrated along the navigated track). What is not random is not recomputed: without a
 //! current or drag spread the truth poses are the engagement's, without a navigation spread
 //! the trackers' poses are.
 
