@@ -70,6 +70,7 @@ fn at_sea_the_cable_model_loses_against_the_oracle() {
     let mean = d.iter().sum::<f64>() / n;
     let var = d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
     let z = mean / (var / n).sqrt();
+    eprintln!("mean(e_sea^2 - e_oracle^2) = {mean:.0} m^2, z = {z:.2}");
     // One-sided 1e-3: the standard normal's 0.999 quantile.
     assert!(
         z > 3.090_232,
