@@ -3,13 +3,14 @@
 //! unknown current of up to 0.5 kn, drag coefficients uncertain by 20-40 %, GPS-grade
 //! navigation; the tracker keeps the nominal model). On seed 3, 400 runs:
 //! - `cable` still beats `wake` for the GS-CKF and the UKF (paired one-sided test of the
-//!   squared final errors at 1e-3; measured on seed 1, 1000 runs: GS-CKF -33738 +/- 817 m^2,
-//!   UKF -32862 +/- 2442 m^2, both p < 1e-40);
+//!   squared final errors at 1e-3; measured on seed 1, 1000 runs, 3-D truth: GS-CKF
+//!   -25978 +/- 649 m^2 (p < 1e-300), UKF -26956 +/- 2442 m^2 (p = 1.3e-28));
 //! - the GS-CKF told the cable does worse at sea than with the oracle of `paper.toml` (the
 //!   same target, bearing noise and prior draws: the spread's streams are derived from the
 //!   run's, so the two scenarios are paired run by run): the mean of
 //!   `e_sea^2 - e_oracle^2` is positive at one-sided 1e-3 (z > 3.09). Measured on seed 1,
-//!   1000 runs: final RMSE 88.3 m against 64.4 m (README, *Uncertain truth*).
+//!   1000 runs, 3-D truth: final RMSE 85.1 m against 63.3 m (README, *Uncertain truth*);
+//!   here, seed 3, 400 runs: z = 9.34.
 
 use towed_tma::engagement::Engagement;
 use towed_tma::montecarlo::{StudyReport, StudySpec, run_study};
