@@ -15,6 +15,14 @@
 //! Truth bearings always come from the *true* sensor: the truth cable model's array CG for a
 //! towed array, the ship for a hull-mounted sensor. With a hull-mounted sensor every model
 //! puts the sensor at the ship: there is no cable.
+//!
+//! With a `[truth_spread]` table each run has a truth of its own ([`RunTruth`]: a current,
+//! drag factors, navigation errors), the truth array from [`truth_poses`] and the models'
+//! poses along the navigated ship track.
+
+mod spread;
+
+pub use spread::{RunTruth, SpreadPart, TruthDraw, spread_rng, truth_poses};
 
 use nalgebra::Vector2;
 

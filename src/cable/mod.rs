@@ -27,8 +27,8 @@ pub use from_scenario::chain_model_from;
 pub use integrate::{Method, OdeSystem, Stats};
 pub use model::CableModel;
 pub use sim::{
-    CableRun, ChainSystem, IntegratorSettings, Sample, simulate, simulate_with_progress,
-    straight_initial_state,
+    CableRun, ChainSystem, IntegratorSettings, Sample, flow_aligned_initial_state, simulate,
+    simulate_from, simulate_with_progress, straight_initial_state,
 };
 pub use sim3d::{
     ArrayTrack3, Cable3Run, Chain3System, Sample3, Start3, array_track3, initial_state3, simulate3,
