@@ -193,22 +193,13 @@ pub fn simulate_with_progress(
     settings: &IntegratorSettings,
     progress: &dyn Fn(f64),
 ) -> Result<CableRun> {
+    // The times are checked by simulate_from_with_progress.
     let Some(&t0) = times.first() else {
         return Ok(CableRun {
             samples: Vec::new(),
             stats: Stats::default(),
         });
     };
-    if times
-        .windows(2)
-        .any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
-    {
-        return Err(Error::invalid(
-            "simulation",
-            "times",
-            "output times must increase strictly",
-        ));
-    }
     let y0 = straight_initial_state(model, &ship.state(t0));
     simulate_from_with_progress(model, ship, times, settings, &y0, progress)
 }

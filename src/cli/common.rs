@@ -287,11 +287,18 @@ impl Progress {
             indicatif::ProgressBar::hidden()
         } else {
             let b = indicatif::ProgressBar::new(len);
+            // The cost of one unit (one run of a study): wall time per finished unit.
+            let per = unit.trim_end_matches('s').to_string();
+            let per_unit = move |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                let ms = s.elapsed().as_secs_f64() * 1e3 / s.pos().max(1) as f64;
+                let _ = w.write_fmt(format_args!("{ms:.1} ms/{per}"));
+            };
             b.set_style(
                 indicatif::ProgressStyle::with_template(&format!(
-                    "{{bar:40}} {{pos}}/{{len}} {unit}, {{elapsed}} elapsed, {{eta}} left"
+                    "{{bar:40}} {{pos}}/{{len}} {unit}, {{elapsed}} elapsed, {{per_unit}}, {{eta}} left"
                 ))
-                .expect("valid template"),
+                .expect("valid template")
+                .with_key("per_unit", per_unit),
             );
             b
         };
