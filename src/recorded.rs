@@ -390,27 +390,12 @@ pub fn track_csv(track: &RecordedTrack) -> String {
     let mut out = TRACK_COLUMNS.join(",");
     out.push_str(",sd_vx_mps,sd_vy_mps,sensor_x_m,sensor_y_m,nis\n");
     for (p, s) in track.points.iter().zip(&track.sensors) {
-        let m = &p.state.mean;
         let c = &p.state.cov;
-        let d = Vector2::new(m[0], m[1]) - s;
-        let vals = [
-            p.t_s,
-            m[0],
-            m[1],
-            m[2],
-            m[3],
-            c[(0, 0)].sqrt(),
-            c[(1, 1)].sqrt(),
-            d.norm(),
-            units::math_rad_to_nautical_deg(d.y.atan2(d.x)),
-            units::math_rad_to_nautical_deg(m[3].atan2(m[2])),
-            units::mps_to_knots(m[2].hypot(m[3])),
-            c[(2, 2)].sqrt(),
-            c[(3, 3)].sqrt(),
-            s.x,
-            s.y,
-        ];
-        let mut row: Vec<String> = vals.iter().map(|v| fmt_f64(*v)).collect();
+        let mut row: Vec<String> = contract_values(p.t_s, &p.state.mean, c, s)
+            .iter()
+            .chain(&[c[(2, 2)].sqrt(), c[(3, 3)].sqrt(), s.x, s.y])
+            .map(|v| fmt_f64(*v))
+            .collect();
         row.push(p.innovation.map_or(String::new(), |i| fmt_f64(i.nis)));
         out.push_str(&row.join(","));
         out.push('\n');
@@ -505,4 +490,29 @@ pub fn measure_cones_csv<R>(
         out.push('\n');
     }
     Ok(out)
+}
+
+/// The values of `track`'s contract columns ([`TRACK_COLUMNS`]) for an estimate with mean
+/// `m` and covariance `c` at `t_s`, range and bearing (nautical degrees) taken from
+/// `sensor`; course and speed in nautical degrees and knots.
+pub(crate) fn contract_values(
+    t_s: f64,
+    m: &crate::tracking::StateVector,
+    c: &crate::tracking::StateMatrix,
+    sensor: &Vector2<f64>,
+) -> [f64; 11] {
+    let d = Vector2::new(m[0], m[1]) - sensor;
+    [
+        t_s,
+        m[0],
+        m[1],
+        m[2],
+        m[3],
+        c[(0, 0)].sqrt(),
+        c[(1, 1)].sqrt(),
+        d.norm(),
+        units::math_rad_to_nautical_deg(d.y.atan2(d.x)),
+        units::math_rad_to_nautical_deg(m[3].atan2(m[2])),
+        units::mps_to_knots(m[2].hypot(m[3])),
+    ]
 }

@@ -191,29 +191,21 @@ pub fn track_cones_csv(points: &[SidePoint], poses: &[SensorPose]) -> String {
     for (p, s) in points.iter().zip(poses) {
         let m = &p.merged.mean;
         let c = &p.merged.cov;
-        let d = Vector2::new(m[0], m[1]) - s.position;
         let ghost = if p.p_starboard > 0.5 {
             &p.port
         } else {
             &p.starboard
         };
-        let vals = [
-            p.t_s,
-            m[0],
-            m[1],
-            m[2],
-            m[3],
-            c[(0, 0)].sqrt(),
-            c[(1, 1)].sqrt(),
-            d.norm(),
-            units::math_rad_to_nautical_deg(d.y.atan2(d.x)),
-            units::math_rad_to_nautical_deg(m[3].atan2(m[2])),
-            units::mps_to_knots(m[2].hypot(m[3])),
-            s.position.x,
-            s.position.y,
-            units::math_rad_to_nautical_deg_180(s.heading),
-        ];
-        let mut row: Vec<String> = vals.iter().map(|v| fmt_f64(*v)).collect();
+        let contract = super::contract_values(p.t_s, m, c, &s.position);
+        let mut row: Vec<String> = contract
+            .iter()
+            .chain(&[
+                s.position.x,
+                s.position.y,
+                units::math_rad_to_nautical_deg_180(s.heading),
+            ])
+            .map(|v| fmt_f64(*v))
+            .collect();
         row.push(p.innovation.map_or(String::new(), |i| fmt_f64(i.nis)));
         for v in [
             p.p_starboard,
