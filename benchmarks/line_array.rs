@@ -57,13 +57,14 @@ fn cones() -> (Vec<ConeObservation>, ConeNoise) {
                 depth: 0.0,
                 pitch: 0.0,
             };
-            let m = LineArrayModel::new(&pose, 1.0).unwrap();
+            let m = LineArrayModel::new(&pose, 0.0, 1.0).unwrap();
             let beta = m.cone_to(&Vector2::new(x[0], x[1]));
             // The bearing's own noise normal, recovered from the measurement.
             let n = units::wrap_pi(b.value[0] - b.model.bearing_to(&Vector2::new(x[0], x[1]))) / sd;
             ConeObservation {
                 t_s: b.t_s,
                 pose,
+                target_depth_m: 0.0,
                 cone: Some(noise.noisy(beta, n)),
             }
         })

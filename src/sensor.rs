@@ -24,7 +24,7 @@ mod spread;
 
 pub use spread::{RunTruth, SpreadPart, TruthDraw, spread_rng, truth_poses};
 
-use nalgebra::Vector2;
+use nalgebra::{Vector2, Vector3};
 
 use crate::cable::{self, CableModel, ChainModel, IntegratorSettings, TowModel};
 use crate::error::{Error, Result};
@@ -280,33 +280,91 @@ pub fn parse_models(list: &str, what: &str) -> Result<Vec<SensorModel>> {
         .collect()
 }
 
-/// The unit axis of a line array at `pose`, from tail to head: `(cos psi, sin psi)` with
-/// `psi` the pose's heading (docs/tracking.md, *Towed line arrays*). Horizontal: the one
-/// place where an array pitch would enter.
+/// The horizontal unit axis of a line array at `pose`, from tail to head: `(cos psi, sin
+/// psi)` with `psi` the pose's heading (docs/tracking.md, *Towed line arrays*): the
+/// direction the side of the array (port, starboard) is taken from. The cone itself uses
+/// the 3-D axis [`SensorPose::axis`] ([`cone_geometry`]).
 #[inline]
 pub fn array_axis(pose: &SensorPose) -> Vector2<f64> {
     let (s, c) = pose.heading.sin_cos();
     Vector2::new(c, s)
 }
 
-/// The line of sight from the acoustic centre at `pose` (its position, the array CG) to a
-/// target at `target`: the difference `target - position`, m (not normalised; its norm is
-/// the range). Horizontal: the one place where the array and target depths would enter.
+/// The horizontal line of sight from the acoustic centre at `pose` (its position, the
+/// array CG) to a target at `target`: the difference `target - position`, m (not
+/// normalised; its norm is the horizontal range).
 #[inline]
 pub fn line_of_sight(pose: &SensorPose, target: &Vector2<f64>) -> Vector2<f64> {
     target - pose.position
 }
 
-/// The conical angle `beta` in `[0, pi]` between an array axis `axis` (unit) and a line of
-/// sight `los` (any length): `cos beta = axis . los / |los|`, computed as
+/// The 3-D line of sight from the acoustic centre at `pose` (horizontal position, depth
+/// `pose.depth`) to a target at horizontal position `target` and depth `target_depth_m`:
+/// `d = (x_t - x_a, y_t - y_a, z_t - z_a)`, m, z positive down (the frame of
+/// [`SensorPose::axis`]); not normalised.
+#[inline]
+pub fn line_of_sight_3d(
+    pose: &SensorPose,
+    target: &Vector2<f64>,
+    target_depth_m: f64,
+) -> Vector3<f64> {
+    Vector3::new(
+        target.x - pose.position.x,
+        target.y - pose.position.y,
+        target_depth_m - pose.depth,
+    )
+}
+
+/// The conical angle `beta` in `[0, pi]` between a horizontal array axis `axis` (unit) and a
+/// horizontal line of sight `los` (any length): `cos beta = axis . los / |los|`, computed as
 /// `atan2(|axis x los|, axis . los)` (the crate's fast `atan2`, within 2 ulp of the C
 /// library's), which is accurate at endfire and broadside alike (an arc cosine loses half
-/// the digits near 0 and pi).
+/// the digits near 0 and pi). The planar case of [`conical_angle_3d`], which gives the same
+/// bits for horizontal vectors.
 #[inline]
 pub fn conical_angle(axis: &Vector2<f64>, los: &Vector2<f64>) -> f64 {
     let cross = axis.x * los.y - axis.y * los.x;
     let dot = axis.x * los.x + axis.y * los.y;
     crate::fastmath::atan2(cross.abs(), dot)
+}
+
+/// `a x d` for 3-vectors, component by component (written out so that for horizontal
+/// vectors the x and y components are signed zeros and the z component is the planar
+/// cross product's bits).
+#[inline]
+pub fn cross_3d(a: &Vector3<f64>, d: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(
+        a.y * d.z - a.z * d.y,
+        a.z * d.x - a.x * d.z,
+        a.x * d.y - a.y * d.x,
+    )
+}
+
+/// The conical angle `beta` in `[0, pi]` between a 3-D array axis `axis` (unit) and a 3-D
+/// line of sight `los`: `cos beta = a . d / |d|`, computed as `atan2(|a x d|, a . d)` with
+/// `|a x d| = sqrt(c_x^2 + c_y^2 + c_z^2)` and `a . d = a_x d_x + a_y d_y + a_z d_z` summed in
+/// that order. For a horizontal axis and line of sight (pitch 0, target at the array's
+/// depth) `c_x, c_y, a_z d_z` are zeros, `sqrt(c_z^2) = |c_z|` exactly (in binary floating
+/// point, barring underflow), and the result is [`conical_angle`]'s, bit for bit.
+#[inline]
+pub fn conical_angle_3d(axis: &Vector3<f64>, los: &Vector3<f64>) -> f64 {
+    let c = cross_3d(axis, los);
+    let cross = (c.x * c.x + c.y * c.y + c.z * c.z).sqrt();
+    let dot = axis.x * los.x + axis.y * los.y + axis.z * los.z;
+    crate::fastmath::atan2(cross, dot)
+}
+
+/// The true conical angle at `pose` of a target at horizontal position `target`, depth
+/// `target_depth_m`: [`conical_angle_3d`] of the 3-D axis [`SensorPose::axis`] (heading and
+/// pitch) and the 3-D line of sight [`line_of_sight_3d`] (the array's and the target's
+/// depths). The one place the cone's geometry is written (the tracker's model,
+/// `tracking::LineArrayModel`, uses the same two vectors).
+#[inline]
+pub fn cone_geometry(pose: &SensorPose, target: &Vector2<f64>, target_depth_m: f64) -> f64 {
+    conical_angle_3d(
+        &pose.axis(),
+        &line_of_sight_3d(pose, target, target_depth_m),
+    )
 }
 
 /// The array-pose models a line-array tracker can be given: where the array is *and which

@@ -77,7 +77,11 @@ fn a_heading_bias_biases_both_branches() {
     let draw = e.draw_run(1, 0).unwrap();
     for ((p, t), x) in poses.iter().zip(truth).zip(&draw.truth) {
         assert_eq!(p.position, cable[t_index(truth, t)].position);
-        let beta = true_cone(t, &Vector2::new(x[0], x[1]));
+        let beta = true_cone(
+            t,
+            &Vector2::new(x[0], x[1]),
+            e.line_array_setup().unwrap().target_depth_m,
+        );
         let (tp, ts) = branch_bearings(t.heading, beta);
         let (cp, cs) = branch_bearings(p.heading, beta);
         assert!((units::wrap_pi(cp - tp) - b).abs() < 1e-12);

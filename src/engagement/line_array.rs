@@ -15,13 +15,14 @@ use crate::error::{Error, Result};
 use crate::metrics::{self, RunMetrics};
 use crate::scenario::{ConeNoiseLaw, Scenario};
 use crate::sensor::{
-    ArrayPoseModel, SensorPose, array_axis, compass_poses, conical_angle, line_of_sight,
+    ArrayPoseModel, SensorPose, array_axis, compass_poses, cone_geometry, line_of_sight,
 };
 use crate::tracking::ambiguity::{
     ConeObservation, SideBankConfig, SidePoint, run_two_sided, run_two_sided_bank,
 };
 use crate::tracking::{
-    ConeNoise, FilterFailure, Side, StateMatrix, TrackPoint, spd_inverse, truth,
+    ConeNoise, FilterFailure, LineArrayModel, MeasurementModel, Side, StateMatrix, TrackPoint,
+    spd_inverse, truth,
 };
 use crate::units;
 
@@ -41,6 +42,9 @@ pub struct LineArraySetup {
     pub heading_bias_rad: f64,
     /// The per-side range banks of `rpekf` and `rpukf` (`[tracker.bank]`).
     pub bank: SideBankConfig,
+    /// The target's depth, m (`[target] depth_m`): the truth's cones are taken to a target
+    /// at this depth, and the trackers are given it as a known parameter.
+    pub target_depth_m: f64,
 }
 
 impl LineArraySetup {
@@ -73,6 +77,7 @@ impl LineArraySetup {
                     weights: b.initial_weights,
                 }
             },
+            target_depth_m: sc.target_spec()?.depth_m,
         }))
     }
 
@@ -83,9 +88,11 @@ impl LineArraySetup {
     }
 }
 
-/// The true conical angle of a target at `target` from an array at `pose`.
-pub fn true_cone(pose: &SensorPose, target: &Vector2<f64>) -> f64 {
-    conical_angle(&array_axis(pose), &line_of_sight(pose, target))
+/// The true conical angle of a target at horizontal position `target`, depth
+/// `target_depth_m`, from an array at `pose` (its 3-D axis and depth:
+/// [`crate::sensor::cone_geometry`]).
+pub fn true_cone(pose: &SensorPose, target: &Vector2<f64>, target_depth_m: f64) -> f64 {
+    cone_geometry(pose, target, target_depth_m)
 }
 
 /// The side of the array axis a target at `target` is on, seen from `pose` (`None` on the
@@ -152,7 +159,8 @@ impl Engagement {
     }
 
     /// The run's measured cones at the true array (rad, in `[0, pi]`; `None` in a blind
-    /// sector): `fold(beta + sd(beta) n_k)` with the run's bearing normals `n_k`.
+    /// sector): `fold(beta + sd(beta) n_k)` with the run's bearing normals `n_k`, `beta` the
+    /// 3-D cone of the true array pose (depth, pitch) to the target at its depth.
     pub fn cones_of<R>(&self, draw: &RunDraw<R>) -> Result<Vec<Option<f64>>> {
         let la = self.line_array_setup()?;
         Ok(draw
@@ -161,7 +169,7 @@ impl Engagement {
             .zip(&self.geometry.truth)
             .zip(&draw.noise)
             .map(|((x, p), n)| {
-                let beta = true_cone(p, &Vector2::new(x[0], x[1]));
+                let beta = true_cone(p, &Vector2::new(x[0], x[1]), la.target_depth_m);
                 (!la.blind(beta)).then(|| la.noise.noisy(beta, *n))
             })
             .collect())
@@ -213,6 +221,7 @@ impl Engagement {
             .map(|(p, c)| ConeObservation {
                 t_s: p.t,
                 pose: *p,
+                target_depth_m: la.target_depth_m,
                 cone: *c,
             })
             .collect();
@@ -296,32 +305,31 @@ impl Engagement {
     }
 
     /// The PCRLB of the conical-angle measurement with the side known, along the nominal
-    /// truth: the bearing's information `H^T H` (the cone's Jacobian is the bearing's up to
-    /// its sign) over `sd(beta_k)^2` at the true cone, zero at blind samples.
+    /// truth: the information `H^T H / sd(beta_k)^2` of the cone's 3-D Jacobian
+    /// ([`crate::tracking::LineArrayModel`], true array pose and target depth) at the true
+    /// cone, zero at the first sample (its information is in `J_0`) and at blind samples.
     pub fn nominal_cone_pcrlb(&self) -> Result<Vec<metrics::PcrlbSample>> {
         let la = self.line_array_setup()?;
         let nominal = truth::nominal_trajectory(&self.truth_motion, &self.target0, &self.times);
-        let sensors: Vec<Vector2<f64>> = self.geometry.truth.iter().map(|p| p.position).collect();
-        let unit = metrics::bearing_information_terms(&nominal, &sensors, 1.0)?;
-        let info: Vec<StateMatrix> = unit
+        let info: Vec<StateMatrix> = nominal
             .iter()
-            .zip(&nominal)
             .zip(&self.geometry.truth)
-            .map(|((i, x), p)| {
-                let beta = true_cone(p, &Vector2::new(x[0], x[1]));
-                if la.blind(beta) {
-                    StateMatrix::zeros()
-                } else {
-                    let sd = la.noise.sd_at(beta);
-                    i / (sd * sd)
+            .enumerate()
+            .map(|(k, (x, p))| {
+                let beta = true_cone(p, &Vector2::new(x[0], x[1]), la.target_depth_m);
+                if k == 0 || la.blind(beta) {
+                    return Ok(StateMatrix::zeros());
                 }
+                let sd = la.noise.sd_at(beta);
+                let h = LineArrayModel::new(p, la.target_depth_m, sd)?.jacobian(x);
+                Ok(h.transpose() * h / (sd * sd))
             })
-            .collect();
+            .collect::<Result<_>>()?;
         let j0 = {
             let s = self.geometry.truth[0].position;
             let p = Vector2::new(self.target0[0], self.target0[1]);
             let z = truth::true_bearing(&p, &s);
-            let beta = true_cone(&self.geometry.truth[0], &p);
+            let beta = true_cone(&self.geometry.truth[0], &p, la.target_depth_m);
             let prior = crate::tracking::BearingPrior {
                 bearing_sd_rad: la.noise.sd_at(beta),
                 ..self.prior.with_range_speed(

@@ -370,12 +370,12 @@ pub fn cone_summary_table(s: &ConeStudy) -> String {
             let (a, b) = (w[1], w[0]);
             let c = s.paired(a, b);
             out.push_str(&format!(
-                "paired {f}: e({})^2 - e({})^2 = {:.0} +/- {:.0} m^2 (one-sided p = {:.2e})\n",
+                "paired {f}: e({})^2 - e({})^2 = {:.0} +/- {:.0} m^2 (one-sided {})\n",
                 a.model.name(),
                 b.model.name(),
                 c.mean_d_m2,
                 c.se_d_m2,
-                c.p
+                super::p_value(c.p)
             ));
         }
     }

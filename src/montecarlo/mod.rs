@@ -40,8 +40,8 @@ pub use self::closed_loop::ClosedLoop;
 use self::closed_loop::Planned;
 pub use self::output::{
     PER_STEP_COLUMNS, PairSummary, PairedComparison, SUMMARY_COLUMNS, StepRow, StudyFile,
-    StudyReport, mcnemar_one_sided, merge_dirs, prepare_out_dir, read_study, summary_table,
-    write_study,
+    StudyReport, mcnemar_one_sided, merge_dirs, p_value, prepare_out_dir, read_study,
+    summary_table, write_study,
 };
 
 use crate::engagement::Engagement;

@@ -153,6 +153,7 @@ pub fn track_cones(
         .map(|(p, c)| ConeObservation {
             t_s: p.t,
             pose: *p,
+            target_depth_m: la.target_depth_m,
             cone: Some(*c),
         })
         .collect();

@@ -46,14 +46,17 @@ use super::run::{FilterFailure, time_step};
 use super::state::{GaussianState, StateVector};
 
 /// One conical-angle sample as a tracker is given it: the time, the array pose the tracker
-/// believes (position and heading), and the measured cone (rad in `[0, pi]`), `None` when
-/// the array reported nothing (blind sector).
+/// believes (position, heading, depth and pitch), the target depth it assumes (a known
+/// parameter: the scenario's `[target] depth_m`), and the measured cone (rad in `[0, pi]`),
+/// `None` when the array reported nothing (blind sector).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ConeObservation {
     /// Time, s.
     pub t_s: f64,
     /// The believed array pose.
     pub pose: SensorPose,
+    /// The target's depth the tracker's cone model assumes, m (z down).
+    pub target_depth_m: f64,
     /// The measured conical angle, rad, or `None`.
     pub cone: Option<f64>,
 }
@@ -340,7 +343,9 @@ pub fn run_two_sided_bank<F: Filter>(
         ..*prior
     };
     // In the frame the first axis heads 0 and the acoustic centre is the origin, so the
-    // port bearing is beta_1 itself.
+    // port bearing is beta_1 itself (in the horizontal plane; with a pitch or a depth
+    // difference the horizontal bearing of the cone differs from beta_1 by a fraction of
+    // the prior's spread at the ranges of interest, and the filters take it from there).
     let first_bearing = BearingModel::new(Vector2::zeros(), prior.bearing_sd_rad)
         .map_err(|e| fail(0, first.t_s, e))?
         .measurement(first.t_s, beta1);
@@ -369,9 +374,10 @@ pub fn run_two_sided_bank<F: Filter>(
         let dt = time_step(t, o.t_s).map_err(|e| fail(k, o.t_s, e))?;
         let pose = frame.pose(&o.pose);
         let model = match o.cone {
-            Some(z) => {
-                Some(LineArrayModel::new(&pose, noise.sd_at(z)).map_err(|e| fail(k, o.t_s, e))?)
-            }
+            Some(z) => Some(
+                LineArrayModel::new(&pose, o.target_depth_m, noise.sd_at(z))
+                    .map_err(|e| fail(k, o.t_s, e))?,
+            ),
             None => None,
         };
         let mut last_err = None;

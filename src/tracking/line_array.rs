@@ -1,31 +1,45 @@
 //! Conical-angle measurements of a towed line array (docs/tracking.md, *Towed line arrays*).
 //!
-//! A line array measures the conical angle `beta` in `[0, pi]` between its axis `a` (unit,
-//! tail to head) and the line of sight `d` from its acoustic centre to the target:
+//! A line array measures the conical angle `beta` in `[0, pi]` between its 3-D axis `a` (unit,
+//! tail to head: [`SensorPose::axis`], heading and pitch) and the 3-D line of sight `d` from
+//! its acoustic centre (depth `pose.depth`) to the target (at the target depth, a known
+//! parameter of the tracker: `[target] depth_m`):
 //!
 //! ```text
 //! cos beta = a . d / |d|,    beta = atan2(|a x d|, a . d)
 //! ```
 //!
-//! In the horizontal plane, with `psi` the axis heading and `theta` the true bearing
-//! (mathematical angles), `beta = |wrap(theta - psi)|`: the two bearings the cone admits are
-//! `psi + beta` (port, left of the axis) and `psi - beta` (starboard), and a target and its
-//! mirror in the axis give the same `beta`. The Jacobian is the bearing's with the sign of
-//! the side, `dbeta/dx = sign(a x d) [-d_y, d_x, 0, 0] / |d|^2`, finite everywhere (zero
-//! across the axis exactly at endfire, where `beta` has its kink).
+//! The tracker's state is horizontal (`x, y, v_x, v_y`); the depths and the pitch enter
+//! `h(x)` and its Jacobian as known parameters. With `n = a x d`, `u = n / |n|`,
+//!
+//! ```text
+//! dbeta/dd = (u x d) / |d|^2,    H = [(u x d)_x, (u x d)_y, 0, 0] / |d|^2
+//! ```
+//!
+//! (from `d beta = (c d s - s d c) / (c^2 + s^2)` with `c = a . d`, `s = |n|`; zero across
+//! the axis exactly at endfire, where `beta` has its kink).
+//!
+//! In the horizontal plane (pitch 0, target at the array's depth), with `psi` the axis
+//! heading and `theta` the true bearing (mathematical angles), `beta = |wrap(theta - psi)|`:
+//! the two bearings the cone admits are `psi + beta` (port, left of the axis) and `psi -
+//! beta` (starboard), a target and its mirror in the axis give the same `beta`, and the
+//! Jacobian is the bearing's with the sign of the side, `sign(a x d) [-d_y, d_x, 0, 0] /
+//! |d|^2`; the 3-D formulas then give the planar ones' bits. With a pitch the mirror in the
+//! vertical plane of the axis still gives the same `beta`.
 //!
 //! The noise laws ([`ConeNoise`]): constant in `beta`, or constant in `u = cos beta`, whose
 //! first-order standard deviation in `beta` is `sd_u / sin beta`, capped near endfire (the
 //! cap stands in for the blind sector a real array has there). A noisy cone is folded back
 //! into `[0, pi]` (`-b -> b`, `pi + b -> pi - b`), as an angle between two directions is.
 //!
-//! The array axis and the line of sight come from [`crate::sensor::array_axis`] and
-//! [`crate::sensor::line_of_sight`]: the one place the geometry is written.
+//! The array axis and the line of sight come from [`SensorPose::axis`] and
+//! [`crate::sensor::line_of_sight_3d`], the angle from [`crate::sensor::conical_angle_3d`]:
+//! the one place the geometry is written.
 
-use nalgebra::{SMatrix, SVector, Vector1, Vector2};
+use nalgebra::{SMatrix, SVector, Vector1, Vector2, Vector3};
 
 use crate::error::{Error, Result};
-use crate::sensor::{SensorPose, array_axis, conical_angle, line_of_sight};
+use crate::sensor::{SensorPose, conical_angle_3d, cross_3d, line_of_sight_3d};
 use crate::units;
 
 use super::models::{Measurement, MeasurementModel};
@@ -167,24 +181,30 @@ pub fn fold_cone(b: f64) -> f64 {
     if b > PI { 2.0 * PI - b } else { b }
 }
 
-/// The conical-angle measurement of an array at `sensor` with unit axis `axis`: `h(x) =
-/// beta`, `H = sign(a x d) [-d_y, d_x, 0, 0] / |d|^2`, noise `N(0, sd_rad^2)` (the filter
-/// takes `sd_rad` from the law at the measured angle). Residuals are plain differences: the
-/// angle lives in `[0, pi]` and does not wrap.
+/// The conical-angle measurement of an array at `sensor` (depth `sensor_depth_m`) with
+/// unit 3-D axis `axis`, of a target at depth `target_depth_m`: `h(x) = beta`, `H = [(u x
+/// d)_x, (u x d)_y, 0, 0] / |d|^2` (module docs), noise `N(0, sd_rad^2)` (the filter takes
+/// `sd_rad` from the law at the measured angle). Residuals are plain differences: the angle
+/// lives in `[0, pi]` and does not wrap.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LineArrayModel {
-    /// Acoustic centre (array CG) `[x, y]`, m.
+    /// Acoustic centre (array CG), horizontal `[x, y]`, m.
     pub sensor: Vector2<f64>,
-    /// Unit axis, tail to head.
-    pub axis: Vector2<f64>,
+    /// Depth of the acoustic centre, m (z down).
+    pub sensor_depth_m: f64,
+    /// Unit 3-D axis, tail to head ([`SensorPose::axis`]: x east, y north, z down).
+    pub axis: Vector3<f64>,
+    /// The target's depth, m (a known parameter).
+    pub target_depth_m: f64,
     /// Noise standard deviation, rad.
     pub sd_rad: f64,
 }
 
 impl LineArrayModel {
-    /// The model of an array at `pose` (position, and heading in mathematical radians) with
-    /// noise `sd_rad`; `Err(Invalid)` unless all are finite and `sd_rad > 0`.
-    pub fn new(pose: &SensorPose, sd_rad: f64) -> Result<Self> {
+    /// The model of an array at `pose` (position, depth, heading in mathematical radians and
+    /// pitch) looking at a target at depth `target_depth_m`, with noise `sd_rad`;
+    /// `Err(Invalid)` unless all are finite and `sd_rad > 0`.
+    pub fn new(pose: &SensorPose, target_depth_m: f64, sd_rad: f64) -> Result<Self> {
         if !(pose.position.x.is_finite() && pose.position.y.is_finite()) {
             return Err(Error::invalid(
                 "LineArrayModel",
@@ -192,12 +212,19 @@ impl LineArrayModel {
                 "position must be finite",
             ));
         }
-        if !pose.heading.is_finite() {
-            return Err(Error::invalid(
-                "LineArrayModel",
-                "heading",
-                format!("must be finite (got {})", pose.heading),
-            ));
+        for (field, v) in [
+            ("heading", pose.heading),
+            ("depth", pose.depth),
+            ("pitch", pose.pitch),
+            ("target_depth_m", target_depth_m),
+        ] {
+            if !v.is_finite() {
+                return Err(Error::invalid(
+                    "LineArrayModel",
+                    field,
+                    format!("must be finite (got {v})"),
+                ));
+            }
         }
         if !(sd_rad.is_finite() && sd_rad > 0.0) {
             return Err(Error::invalid(
@@ -208,7 +235,9 @@ impl LineArrayModel {
         }
         Ok(LineArrayModel {
             sensor: pose.position,
-            axis: array_axis(pose),
+            sensor_depth_m: pose.depth,
+            axis: pose.axis(),
+            target_depth_m,
             sd_rad,
         })
     }
@@ -218,20 +247,22 @@ impl LineArrayModel {
         Measurement::new(t_s, Vector1::new(cone_rad), self)
     }
 
-    /// The noise-free conical angle of a target at `target`, rad in `[0, pi]`.
+    /// The noise-free conical angle of a target at horizontal position `target` (at the
+    /// model's target depth), rad in `[0, pi]`.
     pub fn cone_to(&self, target: &Vector2<f64>) -> f64 {
-        conical_angle(&self.axis, &self.los(target))
+        conical_angle_3d(&self.axis, &self.los(target))
     }
 
-    fn los(&self, target: &Vector2<f64>) -> Vector2<f64> {
+    /// The 3-D line of sight to a target at horizontal position `target`.
+    fn los(&self, target: &Vector2<f64>) -> Vector3<f64> {
         let pose = SensorPose {
             t: 0.0,
             position: self.sensor,
             heading: 0.0,
-            depth: 0.0,
+            depth: self.sensor_depth_m,
             pitch: 0.0,
         };
-        line_of_sight(&pose, target)
+        line_of_sight_3d(&pose, target, self.target_depth_m)
     }
 }
 
@@ -244,15 +275,20 @@ impl MeasurementModel<1> for LineArrayModel {
     #[inline]
     fn jacobian(&self, x: &StateVector) -> SMatrix<f64, 1, 4> {
         let d = self.los(&Vector2::new(x[0], x[1]));
-        let r2 = d.x * d.x + d.y * d.y;
-        let s = match Side::of(&self.axis, &d) {
-            Some(side) => side.sign(),
-            None => 0.0,
-        };
+        let r2 = d.x * d.x + d.y * d.y + d.z * d.z;
         if r2 == 0.0 {
             return SMatrix::<f64, 1, 4>::zeros();
         }
-        SMatrix::<f64, 1, 4>::new(-s * d.y / r2, s * d.x / r2, 0.0, 0.0)
+        // u = (a x d) / |a x d|, zero on the axis (the kink: the planar model's side sign 0).
+        let n = cross_3d(&self.axis, &d);
+        let nn = (n.x * n.x + n.y * n.y + n.z * n.z).sqrt();
+        let u = if nn > 0.0 { n / nn } else { Vector3::zeros() };
+        SMatrix::<f64, 1, 4>::new(
+            (u.y * d.z - u.z * d.y) / r2,
+            (u.z * d.x - u.x * d.z) / r2,
+            0.0,
+            0.0,
+        )
     }
 
     #[inline]

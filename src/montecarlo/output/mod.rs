@@ -10,7 +10,7 @@ mod write;
 
 pub use self::read::{merge_dirs, read_study};
 pub use self::write::{
-    PER_STEP_COLUMNS, SUMMARY_COLUMNS, prepare_out_dir, summary_table, write_study,
+    PER_STEP_COLUMNS, SUMMARY_COLUMNS, p_value, prepare_out_dir, summary_table, write_study,
 };
 
 use serde::{Deserialize, Serialize};

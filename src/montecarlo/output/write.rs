@@ -269,9 +269,10 @@ pub fn summary_table(r: &StudyReport) -> String {
 /// The table marks an RMSE over fewer kept runs than this.
 pub const MIN_KEPT: u64 = 10;
 
-/// A p-value for the table: `p = 2.4e-32`, or `p < 1e-300` where it underflows (the
-/// normal tail of a difference of tens of standard errors).
-fn p_value(p: f64) -> String {
+/// A p-value as the study tables print it: `p = 2.4e-32`, or `p < 1e-300` where it
+/// underflows (the normal tail of a difference of tens of standard errors); used by the
+/// bearing study's paired lines and the line-array study's ([`super::super::cones`]).
+pub fn p_value(p: f64) -> String {
     if p < 1e-300 {
         "p < 1e-300".to_string()
     } else {

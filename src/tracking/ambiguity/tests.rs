@@ -56,7 +56,7 @@ fn cones(poses: &[SensorPose], seed: u64, noise_free: bool) -> Vec<ConeObservati
         .iter()
         .map(|p| {
             let x = target(p.t);
-            let m = LineArrayModel::new(p, 1.0).unwrap();
+            let m = LineArrayModel::new(p, 0.0, 1.0).unwrap();
             let beta = m.cone_to(&Vector2::new(x[0], x[1]));
             let n: f64 = StandardNormal.sample(&mut rng);
             let z = if noise_free {
@@ -67,6 +67,7 @@ fn cones(poses: &[SensorPose], seed: u64, noise_free: bool) -> Vec<ConeObservati
             ConeObservation {
                 t_s: p.t,
                 pose: *p,
+                target_depth_m: 0.0,
                 cone: Some(z),
             }
         })
@@ -132,11 +133,10 @@ fn weights_stay_half_on_a_straight_tow() {
 fn the_turn_resolves_the_true_side() {
     let poses = ship_poses(true);
     let obs = cones(&poses, 0, true);
-    let first = LineArrayModel::new(&poses[0], 1.0).unwrap();
     let x0 = target(0.0);
     assert_eq!(
         Side::of(
-            &first.axis,
+            &crate::sensor::array_axis(&poses[0]),
             &(Vector2::new(x0[0], x0[1]) - poses[0].position)
         ),
         Some(Side::Port)
@@ -177,10 +177,11 @@ fn a_hypothesis_follows_its_target_through_endfire() {
         .iter()
         .map(|p| {
             let x = tgt(p.t);
-            let m = LineArrayModel::new(p, 1.0).unwrap();
+            let m = LineArrayModel::new(p, 0.0, 1.0).unwrap();
             ConeObservation {
                 t_s: p.t,
                 pose: *p,
+                target_depth_m: 0.0,
                 cone: Some(m.cone_to(&Vector2::new(x[0], x[1]))),
             }
         })

@@ -44,7 +44,7 @@ fn cases() -> Vec<(SensorPose, Vector2<f64>)> {
 #[test]
 fn on_the_axis_is_zero_abeam_is_ninety_astern_is_pi() {
     let p = pose(100.0, -50.0, 0.7);
-    let m = LineArrayModel::new(&p, 0.01).unwrap();
+    let m = LineArrayModel::new(&p, 0.0, 0.01).unwrap();
     let a = Vector2::new(0.7f64.cos(), 0.7f64.sin());
     let n = Vector2::new(-a.y, a.x);
     let ahead = p.position + 3000.0 * a;
@@ -55,7 +55,7 @@ fn on_the_axis_is_zero_abeam_is_ninety_astern_is_pi() {
         assert!((m.cone_to(&abeam) - FRAC_PI_2).abs() < 1e-15);
     }
     // A hand case: heading east, target at 30 deg left of the bow.
-    let m0 = LineArrayModel::new(&pose(0.0, 0.0, 0.0), 0.01).unwrap();
+    let m0 = LineArrayModel::new(&pose(0.0, 0.0, 0.0), 0.0, 0.01).unwrap();
     let t = Vector2::new(3f64.sqrt(), 1.0);
     assert!((m0.cone_to(&t) - PI / 6.0).abs() < 1e-15);
 }
@@ -65,14 +65,14 @@ fn on_the_axis_is_zero_abeam_is_ninety_astern_is_pi() {
 #[test]
 fn mirror_images_give_the_same_cone() {
     for (p, t) in cases() {
-        let m = LineArrayModel::new(&p, 0.01).unwrap();
-        let a = m.axis;
+        let m = LineArrayModel::new(&p, 0.0, 0.01).unwrap();
+        let a = crate::sensor::array_axis(&p);
         let d = t - p.position;
         let mirror = p.position + 2.0 * a.dot(&d) * a - d;
         let (b1, b2) = (m.cone_to(&t), m.cone_to(&mirror));
         assert!((b1 - b2).abs() < 1e-12, "{b1} {b2}");
     }
-    let m0 = LineArrayModel::new(&pose(0.0, 0.0, 0.0), 0.01).unwrap();
+    let m0 = LineArrayModel::new(&pose(0.0, 0.0, 0.0), 0.0, 0.01).unwrap();
     for (_, t) in cases() {
         assert_eq!(
             m0.cone_to(&t).to_bits(),
@@ -86,12 +86,12 @@ fn mirror_images_give_the_same_cone() {
 #[test]
 fn the_two_bearings_recover_the_true_one() {
     for (p, t) in cases() {
-        let m = LineArrayModel::new(&p, 0.01).unwrap();
+        let m = LineArrayModel::new(&p, 0.0, 0.01).unwrap();
         let beta = m.cone_to(&t);
         let (port, stbd) = branch_bearings(p.heading, beta);
         let d = t - p.position;
         let theta = d.y.atan2(d.x);
-        let side = Side::of(&m.axis, &d).unwrap();
+        let side = Side::of(&crate::sensor::array_axis(&p), &d).unwrap();
         let (hit, other) = match side {
             Side::Port => (port, stbd),
             Side::Starboard => (stbd, port),
@@ -107,10 +107,12 @@ fn the_two_bearings_recover_the_true_one() {
 #[test]
 fn the_bearing_model_is_the_special_case() {
     for (p, t) in cases() {
-        let cone = LineArrayModel::new(&p, 0.01).unwrap();
+        let cone = LineArrayModel::new(&p, 0.0, 0.01).unwrap();
         let bearing = BearingModel::new(p.position, 0.01).unwrap();
         let x = state(t.x, t.y);
-        let s = Side::of(&cone.axis, &(t - p.position)).unwrap().sign();
+        let s = Side::of(&crate::sensor::array_axis(&p), &(t - p.position))
+            .unwrap()
+            .sign();
         let hb = bearing.predict(&x)[0];
         let hc = cone.predict(&x)[0];
         assert!(units::wrap_pi(hb - (p.heading + s * hc)).abs() < 1e-12);
@@ -128,7 +130,7 @@ fn the_bearing_model_is_the_special_case() {
 fn jacobian_matches_finite_differences_and_is_finite_at_endfire() {
     let h = 1e-3;
     for (p, t) in cases() {
-        let m = LineArrayModel::new(&p, 0.01).unwrap();
+        let m = LineArrayModel::new(&p, 0.0, 0.01).unwrap();
         let x = state(t.x, t.y);
         let beta = m.predict(&x)[0];
         if beta.min(PI - beta) < 1e-3 {
@@ -148,7 +150,7 @@ fn jacobian_matches_finite_differences_and_is_finite_at_endfire() {
     }
     // Exactly on the axis, ahead and astern.
     let p = pose(10.0, 20.0, 0.0);
-    let m = LineArrayModel::new(&p, 0.01).unwrap();
+    let m = LineArrayModel::new(&p, 0.0, 0.01).unwrap();
     for x in [state(5010.0, 20.0), state(-4990.0, 20.0)] {
         let j = m.jacobian(&x);
         assert!(j.iter().all(|v| v.is_finite()), "{j}");
@@ -244,7 +246,154 @@ fn fold_keeps_cones_in_range() {
 
 #[test]
 fn rejects_bad_poses() {
-    assert!(LineArrayModel::new(&pose(f64::NAN, 0.0, 0.0), 0.1).is_err());
-    assert!(LineArrayModel::new(&pose(0.0, 0.0, f64::INFINITY), 0.1).is_err());
-    assert!(LineArrayModel::new(&pose(0.0, 0.0, 0.0), 0.0).is_err());
+    assert!(LineArrayModel::new(&pose(f64::NAN, 0.0, 0.0), 0.0, 0.1).is_err());
+    assert!(LineArrayModel::new(&pose(0.0, 0.0, f64::INFINITY), 0.0, 0.1).is_err());
+    assert!(LineArrayModel::new(&pose(0.0, 0.0, 0.0), 0.0, 0.0).is_err());
+    assert!(LineArrayModel::new(&pose(0.0, 0.0, 0.0), f64::NAN, 0.1).is_err());
+}
+
+/// A pose with a depth and a pitch.
+fn pose3(x: f64, y: f64, heading: f64, depth: f64, pitch: f64) -> SensorPose {
+    SensorPose {
+        depth,
+        pitch,
+        ..pose(x, y, heading)
+    }
+}
+
+/// The planar cone model as it was before the 3-D axis (an independent copy of the
+/// horizontal formulas): `beta = atan2(|a x d|, a . d)` in 2-D and `H = sign(a x d) [-d_y,
+/// d_x, 0, 0] / |d|^2`.
+fn planar(p: &SensorPose, x: &StateVector) -> (f64, SMatrix<f64, 1, 4>) {
+    let (s, c) = p.heading.sin_cos();
+    let (dx, dy) = (x[0] - p.position.x, x[1] - p.position.y);
+    let cross = c * dy - s * dx;
+    let dot = c * dx + s * dy;
+    let beta = crate::fastmath::atan2(cross.abs(), dot);
+    let r2 = dx * dx + dy * dy;
+    let sg = if cross > 0.0 {
+        1.0
+    } else if cross < 0.0 {
+        -1.0
+    } else {
+        0.0
+    };
+    (
+        beta,
+        SMatrix::<f64, 1, 4>::new(-sg * dy / r2, sg * dx / r2, 0.0, 0.0),
+    )
+}
+
+/// Pitch 0 and the target at the array's depth (0 and 0, and 120 and 120 m): the 3-D
+/// model gives the planar model's bits, cone and Jacobian.
+#[test]
+fn level_array_at_the_target_depth_is_the_planar_cone_bit_for_bit() {
+    for depth in [0.0, 120.0] {
+        for (p, t) in cases() {
+            let p = pose3(p.position.x, p.position.y, p.heading, depth, 0.0);
+            let m = LineArrayModel::new(&p, depth, 0.01).unwrap();
+            let x = state(t.x, t.y);
+            let (beta, jac) = planar(&p, &x);
+            assert_eq!(m.predict(&x)[0].to_bits(), beta.to_bits());
+            let j = m.jacobian(&x);
+            for i in 0..4 {
+                assert_eq!(j[i].to_bits(), jac[i].to_bits(), "{i}: {} {}", j[i], jac[i]);
+            }
+            let truth = crate::sensor::cone_geometry(&p, &t, depth);
+            assert_eq!(truth.to_bits(), beta.to_bits());
+        }
+    }
+}
+
+/// A target on the 3-D axis (ahead and astern, pitched array, its depth on the axis) gives
+/// 0 and pi to rounding (the cross product of two parallel vectors: ~eps |d|, so ~1e-15 rad).
+#[test]
+fn a_target_on_the_3d_axis_is_at_endfire() {
+    for (heading, pitch) in [(0.7, 0.1), (-2.0, -0.05), (3.0, 0.2)] {
+        let p = pose3(100.0, -50.0, heading, 150.0, pitch);
+        let a = p.axis();
+        for (l, want) in [(3000.0, 0.0), (-2500.0, PI)] {
+            let t = p.position + l * Vector2::new(a.x, a.y);
+            let depth = p.depth + l * a.z;
+            let m = LineArrayModel::new(&p, depth, 0.01).unwrap();
+            let beta = m.cone_to(&t);
+            assert!((beta - want).abs() < 1e-14, "{heading} {pitch} {l}: {beta}");
+            // The Jacobian is finite there (zero across the kink or not: never NaN).
+            assert!(m.jacobian(&state(t.x, t.y)).iter().all(|v| v.is_finite()));
+        }
+    }
+}
+
+/// Closed forms for an array pitched by theta (head up) at depth D: a target dead ahead in
+/// the horizontal at the array's depth is at `beta = theta`; a target abeam at horizontal
+/// range R and depth `D + dz` is at `cos beta = -sin theta dz / sqrt(R^2 + dz^2)` (the axis
+/// is `(cos theta cos psi, cos theta sin psi, -sin theta)`, z down).
+#[test]
+fn pitched_array_closed_forms() {
+    for (heading, pitch) in [(0.0, 0.1), (1.1, -0.2), (-2.5, 0.3)] {
+        let p = pose3(-300.0, 700.0, heading, 140.0, pitch);
+        let (s, c) = f64::sin_cos(heading);
+        let ahead = p.position + 4000.0 * Vector2::new(c, s);
+        let m = LineArrayModel::new(&p, 140.0, 0.01).unwrap();
+        assert!((m.cone_to(&ahead) - pitch.abs()).abs() < 1e-14);
+        for (side, r, dz) in [
+            (1.0, 3000.0, -140.0),
+            (-1.0, 5000.0, 60.0),
+            (1.0, 800.0, 400.0),
+        ] {
+            let abeam = p.position + side * r * Vector2::new(-s, c);
+            let m = LineArrayModel::new(&p, 140.0 + dz, 0.01).unwrap();
+            let want = (-pitch.sin() * dz / f64::hypot(r, dz)).acos();
+            assert!(
+                (m.cone_to(&abeam) - want).abs() < 1e-13,
+                "{}",
+                m.cone_to(&abeam) - want
+            );
+        }
+    }
+}
+
+/// The 3-D Jacobian against central differences (as the planar test: step 1e-3 m, bound 4
+/// eps pi / h + h^2 / r^3), for pitched arrays and targets off the array's depth.
+#[test]
+fn jacobian_with_pitch_and_depth_matches_finite_differences() {
+    let h = 1e-3;
+    for (k, (p, t)) in cases().into_iter().enumerate() {
+        let pitch = 0.3 * ((k % 7) as f64 / 3.0 - 1.0);
+        let p = pose3(p.position.x, p.position.y, p.heading, 150.0, pitch);
+        let target_depth = [0.0, 50.0, 300.0][k % 3];
+        let m = LineArrayModel::new(&p, target_depth, 0.01).unwrap();
+        let x = state(t.x, t.y);
+        let beta = m.predict(&x)[0];
+        if beta.min(PI - beta) < 1e-3 {
+            continue;
+        }
+        let jac = m.jacobian(&x);
+        let r = (t - p.position).norm();
+        for i in 0..4 {
+            let mut xp = x;
+            let mut xm = x;
+            xp[i] += h;
+            xm[i] -= h;
+            let fd = (m.predict(&xp)[0] - m.predict(&xm)[0]) / (2.0 * h);
+            let tol = 4.0 * f64::EPSILON * PI / h + h * h / r.powi(3);
+            assert!((fd - jac[i]).abs() < tol, "{k} i {i}: {fd} vs {}", jac[i]);
+        }
+    }
+}
+
+/// In the axis frame (heading 0) a pitched array still sees a target and its mirror `y ->
+/// -y` at the same cone, bit for bit, with the mirrored Jacobian: the mirror the
+/// two-hypothesis trackers rely on.
+#[test]
+fn pitched_array_keeps_the_exact_mirror_in_its_axis_frame() {
+    let p = pose3(0.0, 0.0, 0.0, 150.0, 0.06);
+    let m = LineArrayModel::new(&p, 20.0, 0.01).unwrap();
+    for (_, t) in cases() {
+        let (x, xm) = (state(t.x, t.y), state(t.x, -t.y));
+        assert_eq!(m.predict(&x)[0].to_bits(), m.predict(&xm)[0].to_bits());
+        let (j, jm) = (m.jacobian(&x), m.jacobian(&xm));
+        assert_eq!(j[0].to_bits(), jm[0].to_bits());
+        assert_eq!(j[1].to_bits(), (-jm[1]).to_bits());
+    }
 }
