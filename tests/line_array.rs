@@ -199,7 +199,7 @@ fn line_array_keys_are_validated() {
 
 /// The resolution figure: on `paper-line-array.toml`, 1000 runs, the cable model,
 /// the range-parameterised two-hypothesis banks resolve the true side in at least 99 % of
-/// runs by the end (measured: RP-UKF 99.9 %, RP-EKF 99.3 %; README, *Towed line arrays*),
+/// runs by the end (measured on the 3-D cone: RP-UKF 99.9 %, RP-EKF 99.1 %; README, *Towed line arrays*),
 /// and the median time to resolution is within four samples of the turn's end (16 min).
 /// Deterministic (seed 1); the 99 % is the requirement, not a fitted tolerance.
 #[test]
