@@ -182,36 +182,32 @@ impl AxisFrame {
 }
 
 /// `T P T^T` with `T = blockdiag(R, R)`, `R = [[c, -s], [s, c]]`, block by block (each
-/// 2x2 block `R P_ij R^T`), exactly symmetric.
+/// 2x2 block `R P_ij R^T`), exactly symmetric: the diagonal blocks take their lower
+/// off-diagonal entry for both (the two come from two different sums). Written out (no
+/// loops, no index checks): it runs three times per sample of a two-hypothesis run.
 fn rotate_cov(p: &Matrix4<f64>, c: f64, s: f64) -> Matrix4<f64> {
-    let mut out = Matrix4::zeros();
-    for bi in 0..2 {
-        for bj in bi..2 {
-            let (i, j) = (2 * bi, 2 * bj);
-            let (a, b, cc, d) = (p[(i, j)], p[(i, j + 1)], p[(i + 1, j)], p[(i + 1, j + 1)]);
-            // R B: rows (c a - s cc, c b - s d), (s a + c cc, s b + c d); then (R B) R^T.
-            let (r00, r01) = (c * a - s * cc, c * b - s * d);
-            let (r10, r11) = (s * a + c * cc, s * b + c * d);
-            let q = [
-                [c * r00 - s * r01, s * r00 + c * r01],
-                [c * r10 - s * r11, s * r10 + c * r11],
-            ];
-            for (u, row) in q.iter().enumerate() {
-                for (v, &val) in row.iter().enumerate() {
-                    out[(i + u, j + v)] = val;
-                    out[(j + v, i + u)] = val;
-                }
-            }
-        }
-    }
-    // The diagonal blocks: make them exactly symmetric (their off-diagonal entries come
-    // from two different sums).
-    for b in [0, 2] {
-        let m = 0.5 * (out[(b, b + 1)] + out[(b + 1, b)]);
-        out[(b, b + 1)] = m;
-        out[(b + 1, b)] = m;
-    }
-    out
+    // R B R^T of the block at rows i.., columns j..: [[q00, q01], [q10, q11]].
+    let block = |i: usize, j: usize| {
+        let (a, b, cc, d) = (p[(i, j)], p[(i, j + 1)], p[(i + 1, j)], p[(i + 1, j + 1)]);
+        // R B: rows (c a - s cc, c b - s d), (s a + c cc, s b + c d); then (R B) R^T.
+        let (r00, r01) = (c * a - s * cc, c * b - s * d);
+        let (r10, r11) = (s * a + c * cc, s * b + c * d);
+        (
+            c * r00 - s * r01,
+            s * r00 + c * r01,
+            c * r10 - s * r11,
+            s * r10 + c * r11,
+        )
+    };
+    let (p00, _, p10, p11) = block(0, 0);
+    let (x00, x01, x10, x11) = block(0, 2);
+    let (v00, _, v10, v11) = block(2, 2);
+    Matrix4::new(
+        p00, p10, x00, x01, //
+        p10, p11, x10, x11, //
+        x00, x10, v00, v10, //
+        x01, x11, v10, v11,
+    )
 }
 
 /// The mirror of a state in the x axis: `y, v_y` negated, `P_ij` times `d_i d_j` with
@@ -239,8 +235,14 @@ struct Hypothesis {
 }
 
 impl Hypothesis {
-    /// `ln sum_i w_i` of the side.
+    /// `ln sum_i w_i` of the side (a single finite component's own log-weight: the
+    /// general sum gives `l + ln(exp(0)) = l` exactly).
     fn log_weight(&self) -> f64 {
+        if let [l] = self.log_w[..] {
+            if l.is_finite() {
+                return l;
+            }
+        }
         let a = self.log_w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         if a == f64::NEG_INFINITY {
             return a;
