@@ -6,12 +6,16 @@
 # `towed-tma merge` into one study per scenario. Any failure other than counted track losses
 # (an error exit, a panic, a NaN in the table) stops it with exit 1; filter runs that failed
 # numerically are counted as lost tracks by the study itself and reported (runs_failed).
-# Usage: tools/long-run.sh BINARY OUTDIR [RUNS] [SHARDS]
+# Usage: tools/long-run.sh BINARY OUTDIR [RUNS] [SHARDS] [SCENARIO...]
+# (SCENARIO: `embedded` or a name under scenarios/ without .toml; default all of them.
+# scenarios/paper.toml is the embedded default itself, so it is run once, as `embedded`.)
 # (`nice -n 19 tools/long-run.sh target/release/towed-tma /tmp/long-run` on a shared machine;
 # about 17 s of one core per 1000 runs of one scenario, so some 1.5 core-hours in all.)
 set -uo pipefail
 BIN=$(realpath "${1:?towed-tma binary}"); OUT=${2:?output directory}
 RUNS=${3:-100000}; SHARDS=${4:-10}
+shift $(( $# < 4 ? $# : 4 ))
+ONLY=" $* "
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 FILTERS=$("$BIN" mc --help | sed -n 's/.*Filters, comma-separated (\([^)]*\)).*/\1/p' | tr -d ' ')
 [ -n "$FILTERS" ] || { echo "cannot read the built-in tracker list from mc --help"; exit 1; }
@@ -20,6 +24,8 @@ LOG="$OUT/long-run.log"
 echo "$(date -u +%FT%TZ) start: $RUNS runs x filters $FILTERS, $SHARDS shards" | tee -a "$LOG"
 for sc in embedded "$ROOT"/scenarios/*.toml; do
     name=$(basename "$sc" .toml)
+    [ "$name" = paper ] && continue                       # the embedded default
+    [ "$ONLY" = "  " ] || [[ "$ONLY" == *" $name "* ]] || continue
     arg=(); [ "$sc" = embedded ] || arg=(--scenario "$sc")
     dirs=()
     t0=$(date +%s)
