@@ -223,3 +223,72 @@ fn the_banks_resolve_the_true_side_in_99_percent_of_1000_runs() {
         );
     }
 }
+
+/// A line-array study's `summary.csv` keeps every column of the bearing study's, then the
+/// resolution columns (issue 12): the resolution columns equal `line_array_summary.csv`'s,
+/// lost + kept = runs, and the ANEES is the NEES of the merged estimate averaged over the
+/// kept runs and samples, recomputed here run by run from `Engagement::evaluate_cones`.
+#[test]
+fn the_summary_csv_keeps_the_bearing_columns_and_adds_the_resolution_columns() {
+    use towed_tma::montecarlo::SUMMARY_COLUMNS;
+    use towed_tma::montecarlo::cones::{cone_study_summary_csv, cone_summary_csv};
+    let e = Engagement::from_scenario(&scenario()).unwrap();
+    let spec = ConeStudySpec {
+        seed: 3,
+        runs: 0..24,
+        filters: vec!["ekf".into(), "rpukf".into()],
+        models: vec![ArrayPoseModel::Ship, ArrayPoseModel::Cable],
+    };
+    let s = run_cone_study(&e, &spec).unwrap();
+    let table = |t: &str| -> Vec<Vec<String>> {
+        t.lines()
+            .map(|l| l.split(',').map(str::to_string).collect())
+            .collect()
+    };
+    let full = table(&cone_study_summary_csv(&s));
+    let res = table(&cone_summary_csv(&s));
+    assert_eq!(&full[0][..9], &SUMMARY_COLUMNS[..]);
+    assert_eq!(full.len(), 1 + s.pairs.len());
+    let col = |name: &str| full[0].iter().position(|c| c == name).unwrap();
+    // The resolution columns, named as in line_array_summary.csv, carry its values.
+    for name in &res[0][2..] {
+        let (i, j) = (col(name), res[0].iter().position(|c| c == name).unwrap());
+        for (a, b) in full[1..].iter().zip(&res[1..]) {
+            assert_eq!(a[i], b[j], "column {name}");
+        }
+    }
+    for (row, p) in full[1..].iter().zip(&s.pairs) {
+        let n: usize = row[col("runs")].parse().unwrap();
+        let lost: usize = row[col("runs_lost")].parse().unwrap();
+        let kept: usize = row[col("kept")].parse().unwrap();
+        assert_eq!((n, lost + kept), (24, 24));
+        // The ANEES by hand.
+        let (mut sum, mut count) = (0.0, 0usize);
+        for run in spec.runs.clone() {
+            let draw = e.draw_run(spec.seed, run).unwrap();
+            let o = e.evaluate_cones(&draw, &p.filter, p.model).unwrap();
+            if let Ok(m) = o
+                .metrics
+                .as_ref()
+                .map_err(|_| ())
+                .and_then(|m| if m.lost { Err(()) } else { Ok(m) })
+            {
+                sum += m.samples.iter().map(|x| x.nees).sum::<f64>();
+                count += m.samples.len();
+            }
+        }
+        assert_eq!(count, kept * e.samples());
+        if kept > 0 {
+            let anees: f64 = row[col("anees")].parse().unwrap();
+            let want = sum / count as f64;
+            assert!(
+                (anees - want).abs() <= 1e-12 * want,
+                "{} {}: {anees} vs {want}",
+                p.filter,
+                p.model.name()
+            );
+        } else {
+            assert_eq!(row[col("anees")], "");
+        }
+    }
+}

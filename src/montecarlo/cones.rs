@@ -60,6 +60,8 @@ pub struct ConePair {
     pub runs: Vec<ConeRunRecord>,
     /// Sum over kept runs of the squared position error, per sample.
     pub sum_sq_pos_kept: Vec<f64>,
+    /// Sum over kept runs of the merged estimate's NEES, per sample.
+    pub sum_nees_kept: Vec<f64>,
     /// Sum over non-failed runs of the true side's posterior, per sample.
     pub sum_p_true: Vec<f64>,
     /// Non-failed runs (the divisor of `sum_p_true`).
@@ -92,6 +94,57 @@ impl ConePair {
             }
         }
         c
+    }
+
+    /// Runs whose filter failed numerically (counted as lost).
+    pub fn failed(&self) -> usize {
+        self.runs.iter().filter(|r| r.p_true_end.is_nan()).count()
+    }
+
+    /// NEES of the merged estimate averaged over kept runs and samples (`NaN` with none
+    /// kept), and its two-sided 95 % chi-square interval (4 dof x kept runs x samples).
+    pub fn anees(&self) -> (f64, Option<(f64, f64)>) {
+        let n = self.kept() as u64 * self.sum_nees_kept.len() as u64;
+        if n == 0 {
+            return (f64::NAN, None);
+        }
+        let a = self.sum_nees_kept.iter().sum::<f64>() / n as f64;
+        let iv = u32::try_from(n)
+            .ok()
+            .and_then(|n| crate::metrics::chi2_average_bounds(4, n, 0.95).ok());
+        (a, iv)
+    }
+
+    /// Time average of the per-sample RMSE over kept runs, m (`NaN` with none kept).
+    pub fn mean_rmse_m(&self) -> f64 {
+        let k = self.kept();
+        if k == 0 || self.sum_sq_pos_kept.is_empty() {
+            return f64::NAN;
+        }
+        self.sum_sq_pos_kept
+            .iter()
+            .map(|s| (s / k as f64).sqrt())
+            .sum::<f64>()
+            / self.sum_sq_pos_kept.len() as f64
+    }
+
+    /// The Monte Carlo standard error of the final RMSE (delta method,
+    /// `sd(e^2) / (2 sqrt(n) RMSE)` over the kept runs), m; `None` with fewer than 2 kept.
+    pub fn se_final_rmse_m(&self) -> Option<f64> {
+        let sq: Vec<f64> = self
+            .runs
+            .iter()
+            .filter(|r| !r.lost)
+            .map(|r| r.final_err_capped_m * r.final_err_capped_m)
+            .collect();
+        let n = sq.len() as f64;
+        let r = self.final_rmse_m();
+        if sq.len() < 2 || !(r > 0.0) {
+            return None;
+        }
+        let mse = sq.iter().sum::<f64>() / n;
+        let var = sq.iter().map(|v| (v - mse).powi(2)).sum::<f64>() / (n - 1.0);
+        Some(var.sqrt() / (2.0 * n.sqrt() * r))
     }
 
     /// Kept runs.
@@ -204,7 +257,8 @@ pub fn run_cone_study(engagement: &Engagement, spec: &ConeStudySpec) -> Result<C
     }
     let n_samples = engagement.samples();
     let threshold = engagement.loss.threshold_m;
-    type RunOut = Vec<(ConeRunRecord, Option<Vec<f64>>, Option<Vec<f64>>)>;
+    type Kept = Option<(Vec<f64>, Vec<f64>)>;
+    type RunOut = Vec<(ConeRunRecord, Kept, Option<Vec<f64>>)>;
     let per_run: Vec<Result<RunOut>> = spec
         .runs
         .clone()
@@ -230,10 +284,8 @@ pub fn run_cone_study(engagement: &Engagement, spec: &ConeStudySpec) -> Result<C
                         },
                     };
                     let sq = o.metrics.as_ref().ok().filter(|m| !m.lost).map(|m| {
-                        m.samples
-                            .iter()
-                            .map(|s| s.pos_err_m * s.pos_err_m)
-                            .collect()
+                        let sq = m.samples.iter().map(|s| s.pos_err_m * s.pos_err_m);
+                        (sq.collect(), m.samples.iter().map(|s| s.nees).collect())
                     });
                     let pt = o.metrics.as_ref().ok().map(|_| o.p_true());
                     out.push((rec, sq, pt));
@@ -251,6 +303,7 @@ pub fn run_cone_study(engagement: &Engagement, spec: &ConeStudySpec) -> Result<C
                 model: m,
                 runs: Vec::new(),
                 sum_sq_pos_kept: vec![0.0; n_samples],
+                sum_nees_kept: vec![0.0; n_samples],
                 sum_p_true: vec![0.0; n_samples],
                 ran: 0,
             })
@@ -259,8 +312,11 @@ pub fn run_cone_study(engagement: &Engagement, spec: &ConeStudySpec) -> Result<C
     for run in per_run {
         for (pair, (rec, sq, pt)) in pairs.iter_mut().zip(run?) {
             pair.runs.push(rec);
-            if let Some(sq) = sq {
+            if let Some((sq, nees)) = sq {
                 for (s, v) in pair.sum_sq_pos_kept.iter_mut().zip(sq) {
+                    *s += v;
+                }
+                for (s, v) in pair.sum_nees_kept.iter_mut().zip(nees) {
                     *s += v;
                 }
             }
@@ -321,6 +377,15 @@ pub fn cone_summary_csv(s: &ConeStudy) -> String {
     out
 }
 
+/// The final RMSE as the table prints it: metres to the unit, `-` when no run kept track.
+fn rmse_cell(r: f64) -> String {
+    if r.is_finite() {
+        format!("{r:.0}")
+    } else {
+        "-".to_string()
+    }
+}
+
 /// The study as a text table, with the paired comparisons of each filter's models in
 /// table order (`e(a)^2 - e(b)^2` of the capped final errors).
 pub fn cone_summary_table(s: &ConeStudy) -> String {
@@ -347,12 +412,12 @@ pub fn cone_summary_table(s: &ConeStudy) -> String {
         let n = p.n().max(1) as f64;
         let (c, w, u) = p.verdicts();
         out.push_str(&format!(
-            "{:<6} {:<8} {:>5} {:>7.1} {:>11.0} {:>9.1} {:>8.1} {:>12.1} {:>11} {:>9}\n",
+            "{:<6} {:<8} {:>5} {:>7.1} {:>11} {:>9.1} {:>8.1} {:>12.1} {:>11} {:>9}\n",
             p.filter,
             p.model.name(),
             p.n(),
             100.0 * (p.n() - p.kept()) as f64 / n,
-            p.final_rmse_m(),
+            rmse_cell(p.final_rmse_m()),
             100.0 * c as f64 / n,
             100.0 * w as f64 / n,
             100.0 * u as f64 / n,
@@ -401,10 +466,69 @@ pub fn cone_p_true_csv(s: &ConeStudy) -> String {
     out
 }
 
-/// Writes `line_array_summary.csv` ([`cone_summary_csv`]) and `line_array_p_true.csv`
-/// ([`cone_p_true_csv`]) into `dir`, each whole or not at all.
+/// The study's `summary.csv`: every column of the bearing study's `summary.csv`
+/// ([`super::SUMMARY_COLUMNS`] and its extras, the PCRLB being the cone's with the side
+/// known, `plan` always `fixed`), then the resolution columns of [`cone_summary_csv`]
+/// (`kept` onwards, `track_loss_pct` and `final_rmse_pos_m` not repeated).
+pub fn cone_study_summary_csv(s: &ConeStudy) -> String {
+    use crate::csvio::fmt_f64;
+    let opt = |v: f64| {
+        if v.is_finite() {
+            fmt_f64(v)
+        } else {
+            String::new()
+        }
+    };
+    let mut out = super::SUMMARY_COLUMNS.join(",");
+    out.push_str(
+        ",anees_lo,anees_hi,rmse_over_pcrlb,se_final_rmse_pos_m,runs_failed,plan,plan_fallbacks,\
+kept,resolved_correct_frac,resolved_wrong_frac,unresolved_frac,resolution_median_min,\
+resolution_p90_min,pcrlb_cone_final_pos_m\n",
+    );
+    let t0 = s.times.first().copied().unwrap_or(0.0);
+    let minutes = |k: Option<usize>| k.map_or(String::new(), |k| fmt_f64((s.times[k] - t0) / 60.0));
+    for p in &s.pairs {
+        let n = p.n().max(1) as f64;
+        let (c, w, u) = p.verdicts();
+        let rmse = p.final_rmse_m();
+        let (anees, iv) = p.anees();
+        out.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},fixed,0,{},{},{},{},{},{},{}\n",
+            p.filter,
+            p.model.name(),
+            p.n(),
+            p.n() - p.kept(),
+            fmt_f64(100.0 * (p.n() - p.kept()) as f64 / n),
+            opt(rmse),
+            opt(p.mean_rmse_m()),
+            fmt_f64(s.pcrlb_final_pos_m),
+            opt(anees),
+            iv.map_or(String::new(), |i| fmt_f64(i.0)),
+            iv.map_or(String::new(), |i| fmt_f64(i.1)),
+            opt(rmse / s.pcrlb_final_pos_m),
+            p.se_final_rmse_m().map_or(String::new(), fmt_f64),
+            p.failed(),
+            p.kept(),
+            fmt_f64(c as f64 / n),
+            fmt_f64(w as f64 / n),
+            fmt_f64(u as f64 / n),
+            minutes(p.resolution_quantile(0.5)),
+            minutes(p.resolution_quantile(0.9)),
+            fmt_f64(s.pcrlb_final_pos_m),
+        ));
+    }
+    out
+}
+
+/// Writes `summary.csv` ([`cone_study_summary_csv`]: the bearing study's columns, then the
+/// resolution columns), `line_array_summary.csv` ([`cone_summary_csv`], kept as it was) and
+/// `line_array_p_true.csv` ([`cone_p_true_csv`]) into `dir`, each whole or not at all.
 pub fn write_cone_study(dir: &std::path::Path, s: &ConeStudy) -> Result<()> {
     super::prepare_out_dir(dir)?;
+    crate::csvio::write_atomic(
+        &dir.join("summary.csv"),
+        cone_study_summary_csv(s).as_bytes(),
+    )?;
     crate::csvio::write_atomic(
         &dir.join("line_array_summary.csv"),
         cone_summary_csv(s).as_bytes(),
