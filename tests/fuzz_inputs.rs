@@ -12,9 +12,8 @@
 //! fuzz_inputs -- --nocapture`). A failure lists every failing case by its mutation; the
 //! failures found so far are the named regression tests at the end.
 //!
-//! Cones (`track --cones`, issue 12) are not read by this version of the tool: when their
-//! reader lands, add its base file to [`csv_readers_never_panic`] beside the bearings (one
-//! `check_csv` call).
+//! The cones of a line array (`track --cones`) have their own test,
+//! [`cone_csv_never_panics`], beside the bearings.
 
 #[path = "fuzz/mutate.rs"]
 mod mutate;
@@ -31,9 +30,10 @@ use towed_tma::engagement::Engagement;
 use towed_tma::limits;
 use towed_tma::montecarlo::{self, StudyReport, StudySpec};
 use towed_tma::planner::{Estimate, Planner};
+use towed_tma::recorded::cones::{RecordedCones, cone_poses, track_cones, track_cones_csv};
 use towed_tma::recorded::{self, PriorPins, RecordedBearings, SensorChoice};
 use towed_tma::scenario::{PAPER_TOML, Scenario};
-use towed_tma::sensor::SensorModel;
+use towed_tma::sensor::{ArrayPoseModel, SensorModel};
 use towed_tma::{Error, Result, report, units};
 
 /// A case slower than this is a failure too (a hang in the making: the limits must catch
@@ -227,8 +227,6 @@ fn plan(sc: &Scenario) -> std::result::Result<(), String> {
 /// that load are run through `steady` and `simulate` (a sample) and `mc` with two runs (a
 /// smaller sample), all within the limits' checks, as the commands do.
 #[test]
-#[ignore = "open finding: a cable section of length_m = 1e9 makes the simulation crawl for \
-            minutes (hull-benchmark.toml); run with --ignored until the cable table bounds it"]
 fn scenario_mutations_never_panic() {
     let t0 = Instant::now();
     let dir = tempfile::tempdir().unwrap();
@@ -491,6 +489,53 @@ fn csv_readers_never_panic() {
     fails.assert_none("csv_readers_never_panic", cases, t0);
 }
 
+/// `track --cones`'s file (with and without the recorded pose columns), mutated, parsed and
+/// tracked (the two-hypothesis EKF) against the line-array scenario, as `track --cones`
+/// does (the limit check first); and the file given to the wrong flag.
+#[test]
+fn cone_csv_never_panics() {
+    let t0 = Instant::now();
+    let mut rng = ChaCha8Rng::seed_from_u64(1212);
+    let mut fails = Failures::default();
+    let sc = Scenario::from_path(Path::new("scenarios/paper-line-array.toml")).unwrap();
+    let e = Engagement::from_scenario(&sc).unwrap();
+    let draw = e.draw_run(1, 0).unwrap();
+    let with_sensor = recorded::measure_cones_csv(&e, &draw, true).unwrap();
+    let plain = recorded::measure_cones_csv(&e, &draw, false).unwrap();
+    let mut cases = 0;
+    for (name, text) in [("cones.csv", &plain), ("cones+sensor.csv", &with_sensor)] {
+        let all = csv_cases(text, 8, &mut rng);
+        cases += all.len();
+        for (i, c) in all.iter().enumerate() {
+            fails.run(&format!("{name}: {}", c.what), || {
+                let Ok(text) = std::str::from_utf8(&c.bytes) else {
+                    return Ok(()); // read_to_string refuses it: an Io error
+                };
+                let Some(input) = typed(RecordedCones::parse(text, name))? else {
+                    return Ok(());
+                };
+                if limits::check(&sc.recorded_work(&input.t), false).is_err() {
+                    return Ok(()); // `track` refuses it
+                }
+                // The default pose model (cable, the costly one) on every eighth case.
+                let model = if i % 8 == 0 {
+                    ArrayPoseModel::Cable
+                } else {
+                    ArrayPoseModel::Ship
+                };
+                let Some(points) = typed(track_cones(&sc, &input, "ekf", model))? else {
+                    return Ok(());
+                };
+                let Some(poses) = typed(cone_poses(&sc, &input, model))? else {
+                    return Err("the track ran but its poses failed".into());
+                };
+                finite("track --cones csv", &track_cones_csv(&points, &poses))
+            });
+        }
+    }
+    fails.assert_none("cone_csv_never_panics", cases, t0);
+}
+
 /// `merge`'s inputs: a shard's `study.toml` mutated (a sample of its nodes: the sums hold
 /// thousands), merged with the other shard, as `merge` does (the limit check first).
 #[test]
@@ -601,4 +646,55 @@ fn regression_a_ship_speed_of_1e9_kn_is_refused() {
         e.is_input() && e.to_string().contains("ship.speed_kn"),
         "{e}"
     );
+}
+
+/// Found by `scenario_mutations_never_panic` (hull-benchmark.toml,
+/// `cable.sections[1].length_m = 1e9`): the explicit integrator's stable step falls as the
+/// square root of the tension, which grows with the towed length, so a 1e9-m array made
+/// 1800 s take 2.7 million steps (minutes, planar and 3-D alike). A towed system longer than
+/// 100 km in all is now refused when the scenario is loaded, naming the section, the limit
+/// and the unit slip.
+#[test]
+fn regression_a_1e9_m_array_is_refused() {
+    let text = std::fs::read_to_string("scenarios/hull-benchmark.toml").unwrap();
+    let bad = text.replacen("length_m = 273.9", "length_m = 1e9", 1);
+    assert_ne!(bad, text);
+    let e = Scenario::from_toml_str(&bad, "s.toml").unwrap_err();
+    let m = e.to_string();
+    assert!(e.is_input(), "{m}");
+    for needle in ["sections[1].length_m", "100000 m", "millimetres"] {
+        assert!(m.contains(needle), "{needle}: {m}");
+    }
+    // 100 km in all is allowed.
+    let ok = text.replacen("length_m = 273.9", "length_m = 99277.0", 1);
+    assert!(Scenario::from_toml_str(&ok, "s.toml").is_ok());
+}
+
+/// The stiffness in the work estimate: a tangential drag coefficient of 1e9 (not a load-time
+/// error: drag coefficients have no physical upper bound) loads the tow cable with 2e14 N,
+/// whose transverse waves need steps of microseconds in an explicit method; the estimate
+/// says so at once (beyond the limit, naming the stable step and the implicit method), and
+/// an infinite tension (cdt = 1e308) is refused too. The implicit method has no such bound.
+#[test]
+fn regression_a_stiff_chain_is_refused_by_its_work_estimate() {
+    let text = std::fs::read_to_string("scenarios/hull-benchmark.toml").unwrap();
+    for cdt in ["1e9", "1e308"] {
+        let bad = text.replacen("cdt = 0.009", &format!("cdt = {cdt}"), 1);
+        assert_ne!(bad, text);
+        let sc = Scenario::from_toml_str(&bad, "s.toml").unwrap();
+        let e = limits::check(&sc.simulate_work(true, false), false).unwrap_err();
+        let m = e.to_string();
+        assert!(e.is_input(), "{m}");
+        for needle in ["stable step of an explicit method", "'array'", "implicit"] {
+            assert!(m.contains(needle), "{cdt} {needle}: {m}");
+        }
+        assert!(limits::check(&sc.engagement_work(), false).is_err());
+        let implicit = bad.replacen("method = \"adaptive\"", "method = \"implicit\"", 1);
+        let sc = Scenario::from_toml_str(&implicit, "s.toml").unwrap();
+        assert!(limits::check(&sc.simulate_work(true, false), false).is_ok());
+    }
+    // The shipped scenario's estimate is not changed by it (its stable step is above 1 s).
+    let sc = Scenario::from_toml_str(&text, "s.toml").unwrap();
+    let w = sc.simulate_work(true, false);
+    assert!(w[1].how.contains("/ 1 s per step"), "{}", w[1].how);
 }

@@ -31,7 +31,8 @@ pub use sim::{
     simulate_from, simulate_with_progress, straight_initial_state,
 };
 pub use sim3d::{
-    ArrayTrack3, Cable3Run, Chain3System, Sample3, Start3, array_track3, initial_state3, simulate3,
+    ArrayTrack3, Cable3Run, Chain3System, Sample3, Start3, array_track3,
+    array_track3_with_progress, initial_state3, simulate3, simulate3_with_progress,
 };
 pub use steady3d::{Equilibrium3, Steady3, equilibrium, steady3};
 pub use wake::{wake_nodes, wake_pose};

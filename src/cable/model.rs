@@ -13,8 +13,8 @@
 
 use super::chain::{ChainModel, Workspace};
 use super::chain3d::Chain3Model;
-use super::sim::{IntegratorSettings, simulate};
-use super::sim3d::{ArrayTrack3, Start3, array_track3};
+use super::sim::{IntegratorSettings, simulate_with_progress};
+use super::sim3d::{ArrayTrack3, Start3, array_track3_with_progress};
 use crate::error::Result;
 use crate::ship::Trajectory;
 
@@ -64,9 +64,23 @@ impl CableModel {
         times: &[f64],
         settings: &IntegratorSettings,
     ) -> Result<ArrayTrack3> {
+        self.track_with_progress(ship, times, settings, &|_| {})
+    }
+
+    /// [`CableModel::track`], calling `progress(t)` at every output time `t` reached (for
+    /// a progress bar; it does not change the track), planar and 3-D alike.
+    pub fn track_with_progress(
+        &self,
+        ship: &dyn Trajectory,
+        times: &[f64],
+        settings: &IntegratorSettings,
+        progress: &dyn Fn(f64),
+    ) -> Result<ArrayTrack3> {
         match self {
-            CableModel::Spatial(m) => array_track3(m, ship, times, settings, Start3::Settled),
-            CableModel::Planar(m) => planar_track3(m, ship, times, settings),
+            CableModel::Spatial(m) => {
+                array_track3_with_progress(m, ship, times, settings, Start3::Settled, progress)
+            }
+            CableModel::Planar(m) => planar_track3(m, ship, times, settings, progress),
         }
     }
 }
@@ -78,8 +92,9 @@ fn planar_track3(
     ship: &dyn Trajectory,
     times: &[f64],
     settings: &IntegratorSettings,
+    progress: &dyn Fn(f64),
 ) -> Result<ArrayTrack3> {
-    let run = simulate(model, ship, times, settings)?;
+    let run = simulate_with_progress(model, ship, times, settings, progress)?;
     let mut ws = Workspace::default();
     let mut acc = vec![0.0; model.len()];
     let tension: Vec<f64> = run

@@ -208,6 +208,19 @@ pub fn simulate3(
     settings: &IntegratorSettings,
     start: Start3,
 ) -> Result<Cable3Run> {
+    simulate3_with_progress(model, ship, times, settings, start, &|_| {})
+}
+
+/// [`simulate3`], calling `progress(t)` at every output time `t` reached (for a progress
+/// bar; it does not change the run).
+pub fn simulate3_with_progress(
+    model: &Chain3Model,
+    ship: &dyn Trajectory,
+    times: &[f64],
+    settings: &IntegratorSettings,
+    start: Start3,
+    progress: &dyn Fn(f64),
+) -> Result<Cable3Run> {
     let Some(&t0) = times.first() else {
         return Ok(Cable3Run {
             samples: Vec::new(),
@@ -235,7 +248,10 @@ pub fn simulate3(
         ship.breakpoints(),
         times,
         settings.method,
-        |t, y| raw.push((t, y.to_vec())),
+        |t, y| {
+            raw.push((t, y.to_vec()));
+            progress(t);
+        },
     )?;
     // Tow tension of each sample: one more evaluation at the recorded state.
     let mut ws = Workspace3::default();
@@ -345,7 +361,19 @@ pub fn array_track3(
     settings: &IntegratorSettings,
     start: Start3,
 ) -> Result<ArrayTrack3> {
-    let run = simulate3(model, ship, times, settings, start)?;
+    array_track3_with_progress(model, ship, times, settings, start, &|_| {})
+}
+
+/// [`array_track3`], calling `progress(t)` at every output time `t` reached.
+pub fn array_track3_with_progress(
+    model: &Chain3Model,
+    ship: &dyn Trajectory,
+    times: &[f64],
+    settings: &IntegratorSettings,
+    start: Start3,
+    progress: &dyn Fn(f64),
+) -> Result<ArrayTrack3> {
+    let run = simulate3_with_progress(model, ship, times, settings, start, progress)?;
     let nodes: Vec<Vec<Vector3<f64>>> = (0..run.samples.len())
         .map(|i| run.nodes(model, i))
         .collect();

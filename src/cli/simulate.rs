@@ -138,7 +138,10 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<()> {
     let times = sc.try_output_times()?;
     let settings = sc.integrator_settings();
     let track = match kind {
-        TowModel::Cable => cable_model.track(ship.as_ref(), &times, &settings)?,
+        TowModel::Cable => {
+            let tick = |t: f64| bar.set(t as u64);
+            cable_model.track_with_progress(ship.as_ref(), &times, &settings, &tick)?
+        }
         TowModel::Wake => {
             let w = cable::array_track(model, ship.as_ref(), &times, kind, &settings)?;
             cable::ArrayTrack3::from_planar(&w, &vec![0.0; times.len()])

@@ -68,7 +68,7 @@ pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
     if let Some(c) = &a.cones {
         let given = a.filter != "gsckf";
         let model = a.sensor.and_then(SensorArg::model);
-        return super::track_cones::run(&scenario, c, &a.filter, given, model, &a.out);
+        return super::track_cones::run(&scenario, c, &a.filter, given, model, &a.out, &a.large);
     }
     let Some(bearings) = &a.bearings else {
         return Err(

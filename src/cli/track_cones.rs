@@ -8,12 +8,13 @@ use towed_tma::recorded::cones::{RecordedCones, cone_poses, track_cones, track_c
 use towed_tma::scenario::Scenario;
 use towed_tma::sensor::{ArrayPoseModel, SensorModel};
 
-use super::common::CsvOutArg;
+use super::common::{CsvOutArg, LargeArg};
 
 /// Runs `track --cones`: the file's recorded columns where it has them, else `model` (a
 /// bearing `--sensor`; default cable) along the scenario's ship. The default bearing
 /// filter (`gsckf`) does not run on cones: the two-hypothesis RP-UKF is used instead, said
-/// on standard error.
+/// on standard error. The cable integration over the file's times is checked against its
+/// limit first, as `track --bearings` does.
 pub fn run(
     sc: &Scenario,
     path: &Path,
@@ -21,8 +22,10 @@ pub fn run(
     filter_given: bool,
     model: Option<SensorModel>,
     out: &CsvOutArg,
+    large: &LargeArg,
 ) -> anyhow::Result<()> {
     let input = RecordedCones::from_path(path)?;
+    large.check("track", &sc.recorded_work(&input.t))?;
     let model = match model.unwrap_or(SensorModel::Cable) {
         SensorModel::Ship => ArrayPoseModel::Ship,
         SensorModel::Wake => ArrayPoseModel::Wake,

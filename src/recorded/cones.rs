@@ -68,6 +68,12 @@ impl RecordedCones {
         if t.has("array_heading_deg") {
             t.check_range("array_heading_deg", -360.0, 360.0, "degrees")?;
         }
+        // As in the bearings file: positions beyond 1e8 m are not metres.
+        for c in ["sensor_x_m", "sensor_y_m"] {
+            if t.has(c) {
+                t.check_range(c, -super::MAX_POSITION_M, super::MAX_POSITION_M, "m")?;
+            }
+        }
         Ok(RecordedCones {
             name: name.to_string(),
             t: t.column("t_s").to_vec(),

@@ -87,6 +87,34 @@ pub struct CableSpec {
 /// `mu / (pi D^2 / 4)` above it is a typing error (a diameter in mm, a mass per km).
 pub const MAX_BULK_DENSITY_KG_M3: f64 = 22_600.0;
 
+/// The longest towed system a scenario may describe, m (the sum of its sections' lengths).
+/// The longest in service, seismic streamers, are about 12 km (behind a tow cable of a few
+/// hundred metres); 100 km is eight times that. Beyond it a length is a unit slip (a
+/// length in millimetres or centimetres), and it is not merely unphysical: an explicit
+/// integrator's stable step falls as the tension grows with the towed length
+/// (`docs/limits.md`), so a 1e9-m array made the paper engagement take 2.7 million steps.
+pub const MAX_TOWED_LENGTH_M: f64 = 100_000.0;
+
+/// The largest normal drag coefficient a section may have. A circular cylinder's is about
+/// 1 to 1.2, a strumming cable's up to about 3 (Blevins, *Applied fluid dynamics handbook*,
+/// ch. 10); beyond 10 it is not a drag coefficient (a percentage, a force), and the normal
+/// drag's damping of a link turning through the water, of rate `rho D Cdn |v_n| / mu_n`,
+/// would make the chain too stiff to integrate.
+pub const MAX_CDN: f64 = 10.0;
+
+/// The largest tangential drag coefficient a section may have (in the convention
+/// `1/2 rho pi D Cdt v_t^2`, where a cable's is about 0.001 to 0.03). The tension it puts on
+/// the chain sets an explicit integrator's stable step (`docs/limits.md`): `cdt = 1e9` on
+/// the paper's array needs steps of 1e-5 s.
+pub const MAX_CDT: f64 = 1.0;
+
+/// The largest normal added-mass coefficient a section may have: a circular cylinder's is
+/// 1 in potential flow, measured 0.5 to 1.5 (Sarpkaya & Isaacson, *Mechanics of wave
+/// forces on offshore structures*, ch. 3). A huge one (`ca = 0x7fffffffffffffff`) gives the
+/// links a normal inertia far above their tangential one and made the paper engagement
+/// crawl for 26 s instead of 0.05 s.
+pub const MAX_CA: f64 = 10.0;
+
 fn default_dimensions() -> u8 {
     3
 }
@@ -144,15 +172,50 @@ impl CableSpec {
                     ),
                 ));
             }
-            t.finite_nonneg(&f("cdn"), sec.cdn, "(dimensionless)")?;
-            t.finite_nonneg(&f("cdt"), sec.cdt, "(dimensionless)")?;
-            t.finite_nonneg(&f("ca"), sec.ca, "(dimensionless)")?;
+            for (key, v, max, typical) in [
+                ("cdn", sec.cdn, MAX_CDN, "a cable's is about 1 to 3"),
+                ("cdt", sec.cdt, MAX_CDT, "a cable's is about 0.001 to 0.03"),
+                ("ca", sec.ca, MAX_CA, "a cylinder's is about 1"),
+            ] {
+                if !(v.is_finite() && v >= 0.0) {
+                    t.finite_nonneg(&f(key), v, "(dimensionless)")?;
+                }
+                if v > max {
+                    return Err(t.err(
+                        &f(key),
+                        format!(
+                            "must be a coefficient >= 0 and <= {max} ({typical}; got {v}): is \
+                             it a percentage or a force?"
+                        ),
+                    ));
+                }
+            }
             if sec.links == 0 || sec.links > 100_000 {
                 return Err(t.err(
                     &f("links"),
                     format!("must be an integer in 1..=100000 (got {})", sec.links),
                 ));
             }
+        }
+        let total: f64 = self.sections.iter().map(|s| s.length_m).sum();
+        if total > MAX_TOWED_LENGTH_M {
+            let (i, longest) = self
+                .sections
+                .iter()
+                .enumerate()
+                .fold((0, 0.0), |a, (i, s)| {
+                    if s.length_m > a.1 { (i, s.length_m) } else { a }
+                });
+            return Err(t.err(
+                &format!("sections[{i}].length_m"),
+                format!(
+                    "{longest} m makes the towed system {} m long, longer than any \
+                     towed system (at most {MAX_TOWED_LENGTH_M} m in all; seismic streamers, \
+                     the longest, are about 12 km): is length_m in millimetres or \
+                     centimetres? it is in metres",
+                    crate::limits::num(total)
+                ),
+            ));
         }
         check_dimensions(t, "dimensions", self.dimensions)?;
         let arrays = self.sections.iter().filter(|s| s.array).count();

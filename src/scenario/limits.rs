@@ -2,16 +2,91 @@
 //! output of `simulate`, and the span of an engagement (the truth cable and the tracker's
 //! own cable model simulated over the sensor's samples).
 //!
-//! Steps are estimated as the span over `min(step, 1 s)` (the step being `dt_s` for `rk4`
-//! and the largest step `max_step_s` for the adaptive methods, which on the shipped
-//! scenarios average about 1.4 steps per simulated second), plus one per output time (every
-//! output time ends a step).
+//! Steps are estimated as the span over the step, plus one per output time (every output
+//! time ends a step). The step is `dt_s` for `rk4`; for the error-controlled methods it is
+//! the least of `max_step_s`, 1 s (on the shipped scenarios they average about 1.4 steps per
+//! simulated second) and, for the explicit ones (`adaptive`, `dopri5`), the stable step of
+//! the chain's fastest mode ([`stable_step`]): a long, heavily loaded chain is stiff, and an
+//! explicit method's steps then grow with the square root of its tension (a 1e9-m array
+//! behind the paper's ship took 2.7 million steps for 1800 s; `docs/limits.md`).
 
-use super::{MethodName, Scenario};
+use std::f64::consts::{PI, SQRT_2};
+
+use super::{CableSpec, MethodName, Scenario};
 use crate::limits::{self, Estimate, num};
+use crate::units;
 
 /// Columns of `simulate`'s CSV before the node columns.
 const SIMULATE_BASE_COLUMNS: f64 = 11.0;
+
+/// RK4's stability bound on the imaginary axis, `|h lambda| <= 2 sqrt 2` (the chain's fast
+/// modes are lightly damped transverse waves, eigenvalues near that axis;
+/// [`crate::cable::Method::Adaptive`]). Dormand-Prince's bound there is of the same size.
+const EXPLICIT_STABILITY: f64 = 2.0 * SQRT_2;
+
+/// The factor by which the estimated stable step is enlarged, so that the estimate stays a
+/// lower bound on the steps (measured: 2.7e6 steps where the enlarged bound says 7.9e5, for
+/// the 1e9-m array of `docs/limits.md`).
+const STABLE_STEP_MARGIN: f64 = 2.0;
+
+/// The largest stable step of an explicit method for the chain `cable` towed at `speed`
+/// m/s through water of density `rho`, s, with the name of the section that sets it; `None`
+/// when no section is under tension (no speed through the water).
+///
+/// The fastest mode of a chain of links of length `l` and normal mass `mu_n = mu + Ca rho pi
+/// D^2 / 4` per metre under tension `T` is its shortest transverse wave, of angular
+/// frequency `omega = 2 c / l` with the wave speed `c = sqrt(T / mu_n)` (a string of beads,
+/// e.g. Rayleigh, *The theory of sound*, sec. 120). `T` is bounded below by the tangential
+/// drag of everything aft of a section's foremost link, `sum 1/2 rho pi D Cdt v^2 L` over
+/// the sections aft (both drag laws; the 3-D chain's weight only adds to it). The step is
+/// `STABLE_STEP_MARGIN x 2 sqrt 2 / max omega`.
+pub fn stable_step(cable: &CableSpec, speed: f64, rho: f64) -> Option<(f64, String)> {
+    let mut aft_tension = 0.0;
+    let mut worst: Option<(f64, String)> = None;
+    for (i, s) in cable.sections.iter().enumerate().rev() {
+        let kt = 0.5 * rho * PI * s.diameter_m * s.cdt * speed * speed;
+        let l = s.length_m / s.links as f64;
+        aft_tension += kt * s.length_m;
+        // An infinite tension (a drag coefficient of 1e308) stays infinite, not inf - inf.
+        let tension = if aft_tension.is_finite() {
+            (aft_tension - kt * l).max(0.0)
+        } else {
+            f64::INFINITY
+        };
+        let mu_n = s.mass_per_length_kg_m + s.ca * rho * PI * s.diameter_m.powi(2) / 4.0;
+        let omega = 2.0 * (tension / mu_n).sqrt() / l;
+        if omega > 0.0 {
+            let step = STABLE_STEP_MARGIN * EXPLICIT_STABILITY / omega;
+            if worst.as_ref().is_none_or(|w| step < w.0) {
+                let name = s.name.clone().unwrap_or_else(|| format!("section {}", i + 1));
+                let why = format!(
+                    "the stable step of an explicit method under a tension of {} N in \
+                     '{name}' ({} m links)",
+                    num(tension),
+                    num(l)
+                );
+                worst = Some((step, why));
+            }
+        }
+    }
+    worst
+}
+
+/// One cable model of an estimate: its sections, its dimensions (for the method) and the
+/// current it is towed through, m/s.
+struct Towed {
+    cable: CableSpec,
+    dimensions: u8,
+    current_mps: f64,
+}
+
+/// The step of one cable's estimate, s, the key it comes from and whether the chain's
+/// stiffness set it.
+struct StepBound {
+    step: f64,
+    key: String,
+    stiff: bool,
+}
 
 impl Scenario {
     /// Links of the truth cable (every section).
@@ -28,28 +103,93 @@ impl Scenario {
             .sum()
     }
 
-    /// The step of the estimate, s, and the key it comes from.
-    fn step_bound(&self) -> (f64, &'static str) {
-        let g = &self.integrator;
-        let (step, key) = match g.method {
-            Some(MethodName::Rk4) => (g.dt_s, "[integrator] dt_s"),
-            _ => (g.max_step_s, "[integrator] max_step_s"),
-        };
-        (step.min(1.0), key)
+    /// The truth cable, towed through the `[water]` current.
+    fn truth_towed(&self) -> Towed {
+        Towed {
+            cable: self.cable.clone(),
+            dimensions: self.cable.dimensions,
+            current_mps: self.current().norm(),
+        }
     }
 
-    /// The cable integration over `span_s` seconds with `outputs` output times and `links`
-    /// links; `span_key` names what set the span (for the slip).
+    /// The tracker's own cable model, towed through the current it believes in.
+    fn tracker_towed(&self) -> Towed {
+        Towed {
+            cable: self.tracker_cable(),
+            dimensions: self.tracker_dimensions(),
+            current_mps: self.tracker_current().norm(),
+        }
+    }
+
+    /// The step of the estimate for one cable, s, and what sets it.
+    fn step_bound(&self, towed: &Towed) -> StepBound {
+        let g = &self.integrator;
+        let method = g.method_for(towed.dimensions);
+        if method == MethodName::Rk4 {
+            return StepBound {
+                step: g.dt_s.min(1.0),
+                key: "[integrator] dt_s".into(),
+                stiff: false,
+            };
+        }
+        let mut b = StepBound {
+            step: g.max_step_s.min(1.0),
+            key: "[integrator] max_step_s".into(),
+            stiff: false,
+        };
+        // The slowest the ship goes through the water: its speed less the current (a
+        // recorded track has no stated speed: no stiffness bound then).
+        let speed = self.ship.speed_kn.map_or(0.0, |kn| {
+            (units::knots_to_mps(kn) - towed.current_mps).max(0.0)
+        });
+        if matches!(method, MethodName::Adaptive | MethodName::Dopri5) && speed > 0.0 {
+            if let Some((h, why)) = stable_step(&towed.cable, speed, self.water.density_kg_m3) {
+                if h < b.step {
+                    b = StepBound {
+                        step: h,
+                        key: why,
+                        stiff: true,
+                    };
+                }
+            }
+        }
+        b
+    }
+
+    /// The cable integration over `span_s` seconds with `outputs` output times of the
+    /// cables `towed` (their link-steps summed); `span_key` names what set the span (for
+    /// the slip).
     fn integration_estimate(
         &self,
         span_s: f64,
         outputs: f64,
-        links: f64,
+        towed: &[Towed],
         span_key: &str,
     ) -> Estimate {
-        let (step, step_key) = self.step_bound();
-        let steps = span_s / step + outputs;
-        let slip = if step < 1e-3 {
+        let parts: Vec<(StepBound, f64, f64)> = towed
+            .iter()
+            .map(|t| {
+                let b = self.step_bound(t);
+                let links: f64 = t.cable.sections.iter().map(|s| s.links as f64).sum();
+                let steps = span_s / b.step + outputs;
+                (b, steps, links)
+            })
+            .collect();
+        let value: f64 = parts.iter().map(|(_, steps, links)| steps * links).sum();
+        // The part that sets the slip: a stiff chain first, else the smallest step.
+        let lead = parts
+            .iter()
+            .find(|p| p.0.stiff)
+            .or_else(|| parts.iter().min_by(|a, b| a.0.step.total_cmp(&b.0.step)))
+            .expect("at least one cable");
+        let (step, step_key) = (lead.0.step, &lead.0.key);
+        let slip = if lead.0.stiff {
+            format!(
+                "{step_key} is {} s: is a [[cable.sections]] length_m, diameter_m or cdt in \
+                 another unit? method = \"implicit\" is not limited by it",
+                num(step)
+            )
+        } else if step < 1e-3 {
             format!(
                 "a step of {} s: is {step_key} in another unit than seconds?",
                 num(step)
@@ -66,19 +206,39 @@ impl Scenario {
                 num((span_s / 86400.0).round())
             )
         };
-        Estimate {
-            what: format!("{}: cable integration", self.source.name),
-            unit: "link-steps",
-            value: steps * links,
-            limit: limits::LINK_STEPS,
-            how: format!(
+        let same = parts.iter().all(|p| p.0.step == step);
+        let how = if same {
+            let links: f64 = parts.iter().map(|p| p.2).sum();
+            format!(
                 "{} s / {} s per step + {} outputs = {} steps, x {} links",
                 num(span_s),
                 num(step),
                 num(outputs),
-                num(steps),
+                num(lead.1),
                 num(links)
-            ),
+            )
+        } else {
+            parts
+                .iter()
+                .map(|(b, steps, links)| {
+                    format!(
+                        "{} s / {} s per step + {} outputs = {} steps, x {} links",
+                        num(span_s),
+                        num(b.step),
+                        num(outputs),
+                        num(*steps),
+                        num(*links)
+                    )
+                })
+                .collect::<Vec<_>>()
+                .join(", plus ")
+        };
+        Estimate {
+            what: format!("{}: cable integration", self.source.name),
+            unit: "link-steps",
+            value,
+            limit: limits::LINK_STEPS,
+            how,
             slip,
         }
     }
@@ -123,7 +283,7 @@ impl Scenario {
             out.push(self.integration_estimate(
                 m.duration_s,
                 rows,
-                links,
+                &[self.truth_towed()],
                 "[simulation] duration_s (or --duration)",
             ));
         }
@@ -140,7 +300,7 @@ impl Scenario {
         vec![self.integration_estimate(
             last - first,
             times.len() as f64,
-            self.truth_links() + self.tracker_links(),
+            &[self.truth_towed(), self.tracker_towed()],
             "the bearings file's t_s column",
         )]
     }
@@ -157,7 +317,7 @@ impl Scenario {
         vec![self.integration_estimate(
             span,
             s.samples as f64,
-            self.truth_links() + self.tracker_links(),
+            &[self.truth_towed(), self.tracker_towed()],
             "[sensor] interval_s (or start_s)",
         )]
     }

@@ -128,7 +128,9 @@ pub mod tracker;
 pub mod trackers;
 pub mod water;
 
-pub use cable::{CableSpec, DragLaw, SectionSpec};
+pub use cable::{
+    CableSpec, DragLaw, MAX_CA, MAX_CDN, MAX_CDT, MAX_TOWED_LENGTH_M, SectionSpec,
+};
 pub use integrator::{IntegratorSpec, MethodName};
 pub use overrides::Overrides;
 pub use planner::{Criterion, PlannerSpec, convex_polygon_orientation};
@@ -308,6 +310,7 @@ impl Scenario {
             sensor.validate(&self.table("sensor"))?;
         }
         self.tracker.validate(&self.table("tracker"))?;
+        self.check_tracker_drag()?;
         if let Some(spread) = &self.truth_spread {
             spread.validate(&self.table("truth_spread"))?;
         }

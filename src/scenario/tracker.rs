@@ -249,6 +249,39 @@ impl Scenario {
         spec
     }
 
+    /// The scaled drag coefficients of the tracker's cable keep the truth's bounds
+    /// ([`super::MAX_CDN`], [`super::MAX_CDT`]).
+    pub(super) fn check_tracker_drag(&self) -> Result<()> {
+        let c = &self.tracker.cable;
+        if let Some(ca) = c.ca {
+            if ca > super::MAX_CA {
+                return Err(self.table("tracker").err(
+                    "cable.ca",
+                    format!("must be at most {} (got {ca}): a cylinder's is about 1", super::MAX_CA),
+                ));
+            }
+        }
+        for s in &self.cable.sections {
+            for (key, v, scale, max) in [
+                ("cdn_scale", s.cdn, c.cdn_scale, super::MAX_CDN),
+                ("cdt_scale", s.cdt, c.cdt_scale, super::MAX_CDT),
+            ] {
+                let k = scale.unwrap_or(1.0);
+                if v * k > max {
+                    return Err(self.table("tracker").err(
+                        &format!("cable.{key}"),
+                        format!(
+                            "{k} scales a drag coefficient of {v} to {}, beyond the largest a \
+                             section may have ({max})",
+                            v * k
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// The tracker's cable model dimensions: `[tracker.cable] dimensions`, default the
     /// truth's `[cable] dimensions`.
     pub fn tracker_dimensions(&self) -> u8 {
