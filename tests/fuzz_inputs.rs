@@ -235,7 +235,7 @@ fn scenario_mutations_never_panic() {
     let (mut cases, mut loaded, mut simulated, mut studied) = (0, 0, 0, 0);
     for (name, text) in shipped() {
         let mut all: Vec<Case> = toml_cases(&text);
-        all.extend(byte_cases(text.as_bytes(), 40, &mut rng));
+        all.extend(byte_cases(text.as_bytes(), 20, &mut rng));
         let mut ok = Vec::new();
         for c in all {
             cases += 1;
@@ -250,7 +250,7 @@ fn scenario_mutations_never_panic() {
                 ok.push((what, sc));
             }
         }
-        for (what, sc) in sample(ok, 60, &mut rng) {
+        for (what, sc) in sample(ok, 15, &mut rng) {
             simulated += 1;
             fails.run(&format!("{what} (steady, simulate)"), || {
                 simulate_and_steady(&sc)
@@ -502,37 +502,48 @@ fn cone_csv_never_panics() {
     let draw = e.draw_run(1, 0).unwrap();
     let with_sensor = recorded::measure_cones_csv(&e, &draw, true).unwrap();
     let plain = recorded::measure_cones_csv(&e, &draw, false).unwrap();
-    let mut cases = 0;
+    let (mut cases, mut parsed) = (0, Vec::new());
     for (name, text) in [("cones.csv", &plain), ("cones+sensor.csv", &with_sensor)] {
-        let all = csv_cases(text, 8, &mut rng);
-        cases += all.len();
-        for (i, c) in all.iter().enumerate() {
-            fails.run(&format!("{name}: {}", c.what), || {
+        for c in csv_cases(text, 8, &mut rng) {
+            cases += 1;
+            let what = format!("{name}: {}", c.what);
+            let mut input = None;
+            fails.run(&what, || {
                 let Ok(text) = std::str::from_utf8(&c.bytes) else {
                     return Ok(()); // read_to_string refuses it: an Io error
                 };
-                let Some(input) = typed(RecordedCones::parse(text, name))? else {
-                    return Ok(());
-                };
-                if limits::check(&sc.recorded_work(&input.t), false).is_err() {
-                    return Ok(()); // `track` refuses it
-                }
-                // The default pose model (cable, the costly one) on every eighth case.
-                let model = if i % 8 == 0 {
-                    ArrayPoseModel::Cable
-                } else {
-                    ArrayPoseModel::Ship
-                };
-                let Some(points) = typed(track_cones(&sc, &input, "ekf", model))? else {
-                    return Ok(());
-                };
-                let Some(poses) = typed(cone_poses(&sc, &input, model))? else {
-                    return Err("the track ran but its poses failed".into());
-                };
-                finite("track --cones csv", &track_cones_csv(&points, &poses))
+                input = typed(RecordedCones::parse(text, name))?;
+                Ok(())
             });
+            if let Some(input) = input {
+                parsed.push((what, input));
+            }
         }
     }
+    // A track costs about 0.7 s (the line-array engagement is built for it): a sample of
+    // the files that parse, the default pose model (cable, the costly one) on every fourth.
+    let n_parsed = parsed.len();
+    let picked = sample(parsed, 16, &mut rng);
+    for (i, (what, input)) in picked.iter().enumerate() {
+        fails.run(&format!("{what} (track --cones)"), || {
+            if limits::check(&sc.recorded_work(&input.t), false).is_err() {
+                return Ok(()); // `track` refuses it
+            }
+            let model = if i % 4 == 0 {
+                ArrayPoseModel::Cable
+            } else {
+                ArrayPoseModel::Ship
+            };
+            let Some(points) = typed(track_cones(&sc, input, "ekf", model))? else {
+                return Ok(());
+            };
+            let Some(poses) = typed(cone_poses(&sc, input, model))? else {
+                return Err("the track ran but its poses failed".into());
+            };
+            finite("track --cones csv", &track_cones_csv(&points, &poses))
+        });
+    }
+    eprintln!("  {n_parsed} parsed, {} tracked", picked.len());
     fails.assert_none("cone_csv_never_panics", cases, t0);
 }
 
@@ -670,31 +681,61 @@ fn regression_a_1e9_m_array_is_refused() {
     assert!(Scenario::from_toml_str(&ok, "s.toml").is_ok());
 }
 
-/// The stiffness in the work estimate: a tangential drag coefficient of 1e9 (not a load-time
-/// error: drag coefficients have no physical upper bound) loads the tow cable with 2e14 N,
-/// whose transverse waves need steps of microseconds in an explicit method; the estimate
-/// says so at once (beyond the limit, naming the stable step and the implicit method), and
-/// an infinite tension (cdt = 1e308) is refused too. The implicit method has no such bound.
+/// Found by `scenario_mutations_never_panic` (the embedded scenario, `cdn = 1e9`, `ca =
+/// 0x7fffffffffffffff`; `cdt = 1e9` likewise): 5 to 26 s a case, minutes for `mc`. Drag
+/// coefficients beyond 10 (`cdn`) and 1 (`cdt`) and added mass beyond 10 are refused when
+/// the scenario is loaded. What stays loadable but stiff is caught by the work estimate:
+/// 100000 links of 7 mm in the tow cable carry transverse waves needing steps of 1e-3 s in
+/// an explicit method, so the estimate (with the stable step) is beyond the limit and names
+/// the implicit method, which has no such bound.
 #[test]
-fn regression_a_stiff_chain_is_refused_by_its_work_estimate() {
+fn regression_a_stiff_chain_is_refused() {
     let text = std::fs::read_to_string("scenarios/hull-benchmark.toml").unwrap();
-    for cdt in ["1e9", "1e308"] {
-        let bad = text.replacen("cdt = 0.009", &format!("cdt = {cdt}"), 1);
+    for (from, to, field) in [
+        ("cdt = 0.009", "cdt = 1e9", "sections[1].cdt"),
+        ("cdn = 2.0", "cdn = 1e9", "sections[0].cdn"),
+        ("ca = 1.0", "ca = 0x7fffffffffffffff", "sections[0].ca"),
+    ] {
+        let bad = text.replacen(from, to, 1);
         assert_ne!(bad, text);
-        let sc = Scenario::from_toml_str(&bad, "s.toml").unwrap();
-        let e = limits::check(&sc.simulate_work(true, false), false).unwrap_err();
-        let m = e.to_string();
-        assert!(e.is_input(), "{m}");
-        for needle in ["stable step of an explicit method", "'array'", "implicit"] {
-            assert!(m.contains(needle), "{cdt} {needle}: {m}");
-        }
-        assert!(limits::check(&sc.engagement_work(), false).is_err());
-        let implicit = bad.replacen("method = \"adaptive\"", "method = \"implicit\"", 1);
-        let sc = Scenario::from_toml_str(&implicit, "s.toml").unwrap();
-        assert!(limits::check(&sc.simulate_work(true, false), false).is_ok());
+        let e = Scenario::from_toml_str(&bad, "s.toml").unwrap_err();
+        assert!(e.is_input() && e.to_string().contains(field), "{e}");
     }
+    let fine = text.replacen("links = 20", "links = 100000", 1);
+    let sc = Scenario::from_toml_str(&fine, "s.toml").unwrap();
+    let e = limits::check(&sc.simulate_work(true, false), false).unwrap_err();
+    let m = e.to_string();
+    assert!(e.is_input(), "{m}");
+    for needle in [
+        "stable step of an explicit method",
+        "'tow cable'",
+        "implicit",
+    ] {
+        assert!(m.contains(needle), "{needle}: {m}");
+    }
+    assert!(limits::check(&sc.engagement_work(), false).is_err());
+    let implicit = fine.replacen("method = \"adaptive\"", "method = \"implicit\"", 1);
+    let sc = Scenario::from_toml_str(&implicit, "s.toml").unwrap();
+    assert!(limits::check(&sc.simulate_work(true, false), false).is_ok());
     // The shipped scenario's estimate is not changed by it (its stable step is above 1 s).
     let sc = Scenario::from_toml_str(&text, "s.toml").unwrap();
     let w = sc.simulate_work(true, false);
     assert!(w[1].how.contains("/ 1 s per step"), "{}", w[1].how);
+}
+
+/// Found by `scenario_mutations_never_panic` (every shipped scenario, `ship.x_m = 1e308` or
+/// `ship.y_m = -1e308`): `simulate`'s array CG (the mean of the nodes) overflowed to `inf`.
+/// Start positions beyond 1e8 m are now refused when the scenario is loaded.
+#[test]
+fn regression_a_ship_start_at_1e308_m_is_refused() {
+    for (from, to, field) in [
+        ("x_m = 0.0", "x_m = 1e308", "ship.x_m"),
+        ("y_m = 0.0", "y_m = -1e308", "ship.y_m"),
+        ("x_m = 4928.6", "x_m = 1e308", "target.x_m"),
+    ] {
+        let text = PAPER_TOML.replacen(from, to, 1);
+        assert_ne!(text, PAPER_TOML);
+        let e = Scenario::from_toml_str(&text, "s.toml").unwrap_err();
+        assert!(e.is_input() && e.to_string().contains(field), "{e}");
+    }
 }

@@ -203,9 +203,12 @@ impl CableSpec {
                 .sections
                 .iter()
                 .enumerate()
-                .fold((0, 0.0), |a, (i, s)| {
-                    if s.length_m > a.1 { (i, s.length_m) } else { a }
-                });
+                .fold(
+                    (0, 0.0),
+                    |a, (i, s)| {
+                        if s.length_m > a.1 { (i, s.length_m) } else { a }
+                    },
+                );
             return Err(t.err(
                 &format!("sections[{i}].length_m"),
                 format!(

@@ -58,7 +58,10 @@ pub fn stable_step(cable: &CableSpec, speed: f64, rho: f64) -> Option<(f64, Stri
         if omega > 0.0 {
             let step = STABLE_STEP_MARGIN * EXPLICIT_STABILITY / omega;
             if worst.as_ref().is_none_or(|w| step < w.0) {
-                let name = s.name.clone().unwrap_or_else(|| format!("section {}", i + 1));
+                let name = s
+                    .name
+                    .clone()
+                    .unwrap_or_else(|| format!("section {}", i + 1));
                 let why = format!(
                     "the stable step of an explicit method under a tension of {} N in \
                      '{name}' ({} m links)",

@@ -128,9 +128,12 @@ pub mod tracker;
 pub mod trackers;
 pub mod water;
 
-pub use cable::{
-    CableSpec, DragLaw, MAX_CA, MAX_CDN, MAX_CDT, MAX_TOWED_LENGTH_M, SectionSpec,
-};
+/// The largest start coordinate of the ship or the target, m (a quarter of the way to the
+/// Moon, as for recorded positions): `ship.x_m = 1e308` put infinities in `simulate`'s
+/// output (found by the fuzz harness, issue 16).
+pub const MAX_POSITION_M: f64 = 1e8;
+
+pub use cable::{CableSpec, DragLaw, MAX_CA, MAX_CDN, MAX_CDT, MAX_TOWED_LENGTH_M, SectionSpec};
 pub use integrator::{IntegratorSpec, MethodName};
 pub use overrides::Overrides;
 pub use planner::{Criterion, PlannerSpec, convex_polygon_orientation};

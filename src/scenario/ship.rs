@@ -175,6 +175,18 @@ impl ShipSpec {
         }
         t.finite("x_m", self.x_m, "m")?;
         t.finite("y_m", self.y_m, "m")?;
+        for (k, v) in [("x_m", self.x_m), ("y_m", self.y_m)] {
+            if v.abs() > super::MAX_POSITION_M {
+                return Err(t.err(
+                    k,
+                    format!(
+                        "must be within +-{} m (got {v}): positions beyond are not metres, \
+                         and the array's position (the mean of its nodes) would overflow",
+                        super::MAX_POSITION_M
+                    ),
+                ));
+            }
+        }
         t.finite_nonneg("track_sigma_m", self.track_sigma_m, "m")?;
         if let Some(d) = self.tow_depth_m {
             t.finite_nonneg("tow_depth_m", d, "m below the surface")?;

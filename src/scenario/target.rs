@@ -32,6 +32,18 @@ impl TargetSpec {
     pub(super) fn validate(&self, t: &Table) -> Result<()> {
         t.finite("x_m", self.x_m, "m")?;
         t.finite("y_m", self.y_m, "m")?;
+        for (k, v) in [("x_m", self.x_m), ("y_m", self.y_m)] {
+            if v.abs() > super::MAX_POSITION_M {
+                return Err(t.err(
+                    k,
+                    format!(
+                        "must be within +-{} m (got {v}): positions beyond are not metres, \
+                         and the array's position (the mean of its nodes) would overflow",
+                        super::MAX_POSITION_M
+                    ),
+                ));
+            }
+        }
         t.finite_nonneg("speed_kn", self.speed_kn, "knots")?;
         t.finite("course_deg", self.course_deg, "degrees")?;
         t.finite_nonneg("process_noise_m2_s3", self.process_noise_m2_s3, "m^2/s^3")?;

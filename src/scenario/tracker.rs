@@ -257,7 +257,10 @@ impl Scenario {
             if ca > super::MAX_CA {
                 return Err(self.table("tracker").err(
                     "cable.ca",
-                    format!("must be at most {} (got {ca}): a cylinder's is about 1", super::MAX_CA),
+                    format!(
+                        "must be at most {} (got {ca}): a cylinder's is about 1",
+                        super::MAX_CA
+                    ),
                 ));
             }
         }
