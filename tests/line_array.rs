@@ -105,7 +105,9 @@ fn t_index(truth: &[towed_tma::sensor::SensorPose], t: &towed_tma::sensor::Senso
 }
 
 /// Before the turn every run's two hypotheses have weight 1/2: exactly for the EKF (its
-/// arithmetic maps the mirror to the mirror), to 1e-10 for the UKF and CKF (whose mirrored
+/// arithmetic maps the mirror to the mirror) and for the GS-CKF's two-sided mixture and the
+/// two MAPs (whose starboard side runs on the mirrored poses: the same bits), to 1e-10 for
+/// the UKF and CKF (whose mirrored
 /// sigma points are summed in another order; 6.5e-12 at most over 50 runs): no
 /// run is resolved by the straight leg under the ship, wake and cable models (the compass
 /// model's heading noise really does change the axis from sample to sample, so it is left
@@ -115,7 +117,7 @@ fn no_run_resolves_before_the_turn() {
     let e = Engagement::from_scenario(&scenario()).unwrap();
     for run in 0..20 {
         let d = e.draw_run(7, run).unwrap();
-        for f in ["ekf", "ukf", "ckf"] {
+        for f in ["ekf", "ukf", "ckf", "gsckf", "map"] {
             for m in [
                 ArrayPoseModel::Ship,
                 ArrayPoseModel::Wake,
@@ -123,7 +125,7 @@ fn no_run_resolves_before_the_turn() {
             ] {
                 let o = e.evaluate_cones(&d, f, m).unwrap();
                 for p in &o.points[..=12] {
-                    if f == "ekf" {
+                    if ["ekf", "gsckf", "map"].contains(&f) {
                         assert_eq!(p.p_starboard, 0.5, "{f}/{} run {run}", m.name());
                     } else {
                         assert!(
@@ -187,10 +189,13 @@ fn line_array_keys_are_validated() {
     let en = Engagement::from_scenario(&scenario()).unwrap();
     let d = en.draw_run(1, 0).unwrap();
     let e = en
-        .evaluate_cones(&d, "pf", ArrayPoseModel::Cable)
+        .evaluate_cones(&d, "mpekf", ArrayPoseModel::Cable)
         .unwrap_err()
         .to_string();
-    assert!(e.contains("ekf, ukf, ckf"), "{e}");
+    assert!(
+        e.contains("ekf, ukf, ckf") && e.contains("gsckf, pf, map"),
+        "{e}"
+    );
 }
 
 /// The resolution figure: on `paper-line-array.toml`, 1000 runs, the cable model,

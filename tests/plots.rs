@@ -838,3 +838,55 @@ fn cli_plot_engagement_and_study_write_svgs() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     parse(&std::fs::read_to_string(s.path().join("study.svg")).unwrap());
 }
+
+/// `plot engagement` on a line-array scenario draws, for the drawn run, the mirror
+/// (wrong-side) hypothesis of each tracker as a faded, finely dashed "ghost" polyline in
+/// the overview, with its legend entry, beside the estimated track; a bearing scenario's
+/// run has no ghost.
+#[test]
+fn a_line_array_run_draws_its_ghost_track_and_a_bearing_run_none() {
+    use towed_tma::engagement::registry::builtin_tracker;
+    use towed_tma::report::plot::run_estimates;
+    use towed_tma::sensor::SensorModel;
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/paper-line-array.toml"
+    );
+    let sc = Scenario::from_path(Path::new(path)).unwrap();
+    let mut e = Engagement::from_scenario(&sc, &EngagementOptions::default()).unwrap();
+    let ekf = builtin_tracker("ekf", &sc).unwrap();
+    let run = run_estimates(&sc, 1, 0, &[ekf.as_ref()], &[SensorModel::Cable]).unwrap();
+    assert_eq!(run.ghosts.len(), 1);
+    e.target = Some(run.truth);
+    e.estimates = run.series;
+    e.ghosts = run.ghosts;
+    let els = parse(&e.to_svg().unwrap());
+    let ghost = series(&els, &["ghost-track", "f-ekf", "s-cable", "overview"]);
+    assert!(!ghost.is_empty(), "the ghost is drawn");
+    for g in &ghost {
+        assert_eq!(g.name, "polyline");
+        assert_eq!(g.attr("stroke-dasharray"), "2 5");
+        assert!(g.points() >= 2);
+    }
+    assert!(series(&els, &["ghost-track", "zoom"]).is_empty());
+    assert_eq!(
+        series(&els, &["estimate-track", "f-ekf", "s-cable", "overview"]).len(),
+        1
+    );
+    let t = texts(&els);
+    assert!(
+        t.contains(&"EKF, cable model: mirror-side (ghost) hypothesis"),
+        "{t:?}"
+    );
+
+    let paper = Scenario::paper();
+    let ekf = builtin_tracker("ekf", &paper).unwrap();
+    let run = run_estimates(&paper, 1, 0, &[ekf.as_ref()], &[SensorModel::Cable]).unwrap();
+    assert!(run.ghosts.is_empty());
+    let mut e = paper_engagement();
+    e.estimates = run.series;
+    e.ghosts = run.ghosts;
+    let els = parse(&e.to_svg().unwrap());
+    assert!(els.iter().all(|el| !el.class_has("ghost-track")));
+    assert!(!texts(&els).iter().any(|t| t.contains("ghost")));
+}

@@ -139,6 +139,7 @@ fn engagement(a: &PlotEngagementArgs) -> anyhow::Result<()> {
         e.target = Some(run.truth);
         e.target_label = format!("target (run {} of seed {})", a.run, a.seed);
         e.estimates = run.series;
+        e.ghosts = run.ghosts;
     }
     plot::write_svg(&a.out, &e.to_svg()?)?;
     note_wrote("plot engagement", &a.out);

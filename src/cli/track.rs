@@ -34,9 +34,9 @@ pub struct TrackArgs {
     cones: Option<PathBuf>,
     #[command(flatten)]
     scenario: ScenarioArg,
-    /// Filter.
-    #[arg(long, value_parser = tracker_name(), default_value = DEFAULT_FILTER)]
-    filter: String,
+    /// Filter (default gsckf; with --cones rpukf).
+    #[arg(long, value_parser = tracker_name())]
+    filter: Option<String>,
     /// Where the sensor is (default: recorded when the file has sensor columns, else cable).
     #[arg(long, value_enum)]
     sensor: Option<SensorArg>,
@@ -66,17 +66,23 @@ pub struct TrackArgs {
 pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
     let mut scenario = a.scenario.load()?;
     if let Some(c) = &a.cones {
-        let given = a.filter != "gsckf";
+        let given = a.filter.is_some();
+        let filter = a.filter.as_deref().unwrap_or("rpukf");
         let model = a.sensor.and_then(SensorArg::model);
-        return super::track_cones::run(&scenario, c, &a.filter, given, model, &a.out);
+        a.particles.apply("track", &mut scenario, [filter]);
+        let stream = RunStream {
+            seed: a.seed.unwrap_or(0),
+            run: a.run.unwrap_or(0),
+        };
+        return super::track_cones::run(&scenario, c, filter, given, model, stream, &a.out);
     }
     let Some(bearings) = &a.bearings else {
         return Err(
             super::common::bad_flag("--bearings", "give --bearings FILE or --cones FILE").into(),
         );
     };
-    a.particles
-        .apply("track", &mut scenario, [a.filter.as_str()]);
+    let filter = a.filter.as_deref().unwrap_or(DEFAULT_FILTER);
+    a.particles.apply("track", &mut scenario, [filter]);
     let input = RecordedBearings::from_path(bearings)?;
     let sensor = match a.sensor.map(SensorArg::model) {
         Some(Some(m)) => SensorChoice::Model(m),
@@ -91,17 +97,17 @@ pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
         let (t0, t1) = recorded::scenario_ship_span(&input);
         super::common::warn_track_extension(&sc, t0, t1)?;
     }
-    let mut work = registry::tracker_work(&sc, &[&a.filter], input.t.len() as f64);
+    let mut work = registry::tracker_work(&sc, &[filter], input.t.len() as f64);
     work.extend(sc.recorded_work(&input.t));
     a.large.check("track", &work)?;
-    let tracker = registry::builtin_tracker(&a.filter, &sc)?;
+    let tracker = registry::builtin_tracker(filter, &sc)?;
     let mut findings = plausibility::input_checks(&sc, &input);
     track_checks::refuse_if_strict(&findings, a.strict, &input.name)?;
     let stream = RunStream {
         seed: a.seed.unwrap_or(0),
         run: a.run.unwrap_or(0),
     };
-    let random = registry::builtin(&a.filter).is_some_and(|b| b.random);
+    let random = registry::builtin(filter).is_some_and(|b| b.random);
     let t =
         recorded::track_recorded_with_stream(&sc, &input, tracker.as_ref(), sensor, pins, stream)?;
     findings.extend(plausibility::run_checks(
@@ -114,14 +120,11 @@ pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
     )?);
     track_checks::refuse_if_strict(&findings, a.strict, &input.name)?;
     a.out.write(&recorded::track_csv(&t))?;
-    eprintln!(
-        "{}",
-        assumptions(&sc, &input, &a.filter, sensor, &a.tuning)?
-    );
+    eprintln!("{}", assumptions(&sc, &input, filter, sensor, &a.tuning)?);
     if random {
         eprintln!(
             "track: {} drew its random numbers from the stream of seed {}, run {}{}",
-            a.filter,
+            filter,
             stream.seed,
             stream.run,
             if a.seed.is_none() && a.run.is_none() {
@@ -133,7 +136,7 @@ pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
     } else if a.seed.is_some() || a.run.is_some() {
         eprintln!(
             "track: --seed and --run have no effect: {} draws no random numbers",
-            a.filter
+            filter
         );
     }
     track_checks::warn(&findings, &input.name);

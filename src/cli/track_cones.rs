@@ -4,22 +4,26 @@
 
 use std::path::Path;
 
-use towed_tma::recorded::cones::{RecordedCones, cone_poses, track_cones, track_cones_csv};
+use towed_tma::recorded::cones::{
+    RecordedCones, cone_poses, track_cones_csv, track_cones_with_stream,
+};
 use towed_tma::scenario::Scenario;
 use towed_tma::sensor::{ArrayPoseModel, SensorModel};
+use towed_tma::tracking::RunStream;
 
 use super::common::CsvOutArg;
 
 /// Runs `track --cones`: the file's recorded columns where it has them, else `model` (a
-/// bearing `--sensor`; default cable) along the scenario's ship. The default bearing
-/// filter (`gsckf`) does not run on cones: the two-hypothesis RP-UKF is used instead, said
-/// on standard error.
+/// bearing `--sensor`; default cable) along the scenario's ship. Without `--filter` the
+/// two-hypothesis RP-UKF runs (the bearing default, `gsckf`, is only used when asked for),
+/// said on standard error. `stream` is `--seed`/`--run`'s (for `pf`).
 pub fn run(
     sc: &Scenario,
     path: &Path,
     filter: &str,
     filter_given: bool,
     model: Option<SensorModel>,
+    stream: RunStream,
     out: &CsvOutArg,
 ) -> anyhow::Result<()> {
     let input = RecordedCones::from_path(path)?;
@@ -29,7 +33,7 @@ pub fn run(
         SensorModel::Cable => ArrayPoseModel::Cable,
     };
     let filter = if filter_given { filter } else { "rpukf" };
-    let points = track_cones(sc, &input, filter, model)?;
+    let points = track_cones_with_stream(sc, &input, filter, model, stream)?;
     let poses = cone_poses(sc, &input, model)?;
     out.write(&track_cones_csv(&points, &poses))?;
     let pos = if input.sensor.is_some() {

@@ -17,9 +17,7 @@ use crate::scenario::{ConeNoiseLaw, Scenario};
 use crate::sensor::{
     ArrayPoseModel, SensorPose, array_axis, compass_poses, conical_angle, line_of_sight,
 };
-use crate::tracking::ambiguity::{
-    ConeObservation, SideBankConfig, SidePoint, run_two_sided, run_two_sided_bank,
-};
+use crate::tracking::ambiguity::{ConeObservation, SideBankConfig, SidePoint};
 use crate::tracking::{
     ConeNoise, FilterFailure, Side, StateMatrix, TrackPoint, spd_inverse, truth,
 };
@@ -134,10 +132,7 @@ impl ConeOutcome {
     }
 }
 
-/// The trackers a line-array study can run: the Gaussian filters as two-hypothesis banks
-/// (one filter per side), and the range-parameterised banks per side (`rpekf`, `rpukf`:
-/// `[tracker.bank]`'s components on each side).
-pub const CONE_FILTERS: [&str; 5] = ["ekf", "ukf", "ckf", "rpekf", "rpukf"];
+pub use super::cone_trackers::CONE_FILTERS;
 
 impl Engagement {
     /// The line-array setup, or an error saying the scenario measures bearings.
@@ -201,7 +196,7 @@ impl Engagement {
         filter: &str,
         model: ArrayPoseModel,
     ) -> Result<ConeOutcome> {
-        let la = self.line_array_setup()?;
+        self.line_array_setup()?;
         let cones = self.cones_of(draw)?;
         let poses = self.array_poses(draw, model)?;
         let x0 = &draw.truth[0];
@@ -218,61 +213,8 @@ impl Engagement {
             .collect();
         let prior = self.prior_for(draw, model.position_model())?;
         let mut points = Vec::with_capacity(obs.len());
-        let f = &self.filters;
-        let run = match filter {
-            "ekf" => run_two_sided(
-                &f.ekf,
-                &self.filter_motion,
-                &prior,
-                &la.noise,
-                &obs,
-                &mut points,
-            ),
-            "ukf" => run_two_sided(
-                &f.ukf,
-                &self.filter_motion,
-                &prior,
-                &la.noise,
-                &obs,
-                &mut points,
-            ),
-            "ckf" => run_two_sided(
-                &f.ckf,
-                &self.filter_motion,
-                &prior,
-                &la.noise,
-                &obs,
-                &mut points,
-            ),
-            "rpekf" => run_two_sided_bank(
-                &f.ekf,
-                &self.filter_motion,
-                &prior,
-                &la.noise,
-                &la.bank,
-                &obs,
-                &mut points,
-            ),
-            "rpukf" => run_two_sided_bank(
-                &f.ukf,
-                &self.filter_motion,
-                &prior,
-                &la.noise,
-                &la.bank,
-                &obs,
-                &mut points,
-            ),
-            other => {
-                return Err(Error::invalid(
-                    "engagement",
-                    "tracker",
-                    format!(
-                        "'{other}' cannot run on conical angles (line-array trackers: {})",
-                        CONE_FILTERS.join(", ")
-                    ),
-                ));
-            }
-        };
+        let run =
+            self.run_cone_filter(filter, "tracker", &prior, &obs, draw.stream, &mut points)?;
         let metrics = run.and_then(|()| {
             let track: Vec<TrackPoint<1>> = points
                 .iter()

@@ -37,6 +37,7 @@
 //! assert!(metrics.final_pos_err_m() < 1000.0);
 //! ```
 
+pub mod cone_trackers;
 pub mod line_array;
 pub mod registry;
 
@@ -143,6 +144,8 @@ pub struct Engagement {
     pub builtins: Builtins,
     /// The line array's settings, for a scenario that measures conical angles.
     pub line_array: Option<LineArraySetup>,
+    /// The trackers that run natively on conical angles, configured from the scenario.
+    pub cone_trackers: cone_trackers::ConeTrackers,
     /// The per-run truth of the scenario's `[truth_spread]` (`None`: every run has the
     /// nominal truth of [`Engagement::geometry`]).
     pub spread: Option<std::sync::Arc<RunTruth>>,
@@ -234,6 +237,7 @@ impl Engagement {
             filters: Filters::from_scenario(sc)?,
             builtins: Builtins::from_scenario(sc)?,
             line_array: LineArraySetup::from_scenario(sc)?,
+            cone_trackers: cone_trackers::ConeTrackers::from_scenario(sc)?,
             spread: None,
         })
     }

@@ -14,7 +14,8 @@ use crate::engagement::{Engagement, scenario_prior};
 use crate::error::{Error, Result};
 use crate::scenario::Scenario;
 use crate::sensor::{ArrayPoseModel, SensorPose, model_poses};
-use crate::tracking::ambiguity::{ConeObservation, SidePoint, run_two_sided, run_two_sided_bank};
+use crate::tracking::RunStream;
+use crate::tracking::ambiguity::{ConeObservation, SidePoint};
 use crate::units;
 
 /// A recorded conical-angle sequence.
@@ -136,16 +137,29 @@ pub fn cone_poses(
         .collect())
 }
 
-/// Runs the line-array tracker `filter` (`ekf`, `ukf`, `ckf`, `rpekf`, `rpukf`) on recorded
-/// cones from the scenario's prior; the poses from [`cone_poses`].
+/// Runs the line-array tracker `filter` (one of
+/// [`CONE_FILTERS`](crate::engagement::line_array::CONE_FILTERS)) on recorded cones from the
+/// scenario's prior; the poses from [`cone_poses`]. The particle filter draws from the
+/// stream of seed 0, run 0 ([`track_cones_with_stream`] to choose).
 pub fn track_cones(
     sc: &Scenario,
     input: &RecordedCones,
     filter: &str,
     model: ArrayPoseModel,
 ) -> Result<Vec<SidePoint>> {
+    track_cones_with_stream(sc, input, filter, model, RunStream { seed: 0, run: 0 })
+}
+
+/// [`track_cones`] with the random stream `stream` (as `mc --seed S` gives run `R`).
+pub fn track_cones_with_stream(
+    sc: &Scenario,
+    input: &RecordedCones,
+    filter: &str,
+    model: ArrayPoseModel,
+    stream: RunStream,
+) -> Result<Vec<SidePoint>> {
     let e = Engagement::from_scenario(sc)?;
-    let la = e.line_array_setup()?;
+    e.line_array_setup()?;
     let poses = cone_poses(sc, input, model)?;
     let obs: Vec<ConeObservation> = poses
         .iter()
@@ -157,26 +171,8 @@ pub fn track_cones(
         })
         .collect();
     let prior = scenario_prior(sc)?;
-    let f = &e.filters;
-    let m = &e.filter_motion;
     let mut out = Vec::new();
-    let r = match filter {
-        "ekf" => run_two_sided(&f.ekf, m, &prior, &la.noise, &obs, &mut out),
-        "ukf" => run_two_sided(&f.ukf, m, &prior, &la.noise, &obs, &mut out),
-        "ckf" => run_two_sided(&f.ckf, m, &prior, &la.noise, &obs, &mut out),
-        "rpekf" => run_two_sided_bank(&f.ekf, m, &prior, &la.noise, &la.bank, &obs, &mut out),
-        "rpukf" => run_two_sided_bank(&f.ukf, m, &prior, &la.noise, &la.bank, &obs, &mut out),
-        other => {
-            return Err(Error::invalid(
-                "command line",
-                "--filter",
-                format!(
-                    "'{other}' cannot run on conical angles (line-array trackers: {})",
-                    crate::engagement::line_array::CONE_FILTERS.join(", ")
-                ),
-            ));
-        }
-    };
+    let r = e.run_cone_filter(filter, "--filter", &prior, &obs, stream, &mut out)?;
     r.map_err(Error::from)?;
     Ok(out)
 }

@@ -101,9 +101,10 @@ pub const SNAP_HEADING_RAD: f64 = 1e-9;
 /// See [`SNAP_HEADING_RAD`], m.
 pub const SNAP_OFFSET_M: f64 = 1e-6;
 
-/// The axis frame of a pose: origin at its position, x along its heading.
+/// The axis frame of a pose: origin at its position, x along its heading (also used by
+/// the line-array GS-CKF, particle filter and MAP).
 #[derive(Debug, Clone, Copy)]
-struct AxisFrame {
+pub(crate) struct AxisFrame {
     origin: Vector2<f64>,
     heading: f64,
     c: f64,
@@ -111,7 +112,7 @@ struct AxisFrame {
 }
 
 impl AxisFrame {
-    fn of(pose: &SensorPose) -> AxisFrame {
+    pub(crate) fn of(pose: &SensorPose) -> AxisFrame {
         let (s, c) = pose.heading.sin_cos();
         AxisFrame {
             origin: pose.position,
@@ -126,7 +127,7 @@ impl AxisFrame {
     /// it exactly (heading 0, across-axis offset 0), so that a straight tow is exactly
     /// symmetric: a cable model's integrator leaves ~1e-12 rad of jitter in the heading of a
     /// straight-towed array, which would otherwise move the weights by ~1e-9 before a turn.
-    fn pose(&self, p: &SensorPose) -> SensorPose {
+    pub(crate) fn pose(&self, p: &SensorPose) -> SensorPose {
         let d = p.position - self.origin;
         let mut position = Vector2::new(self.c * d.x + self.s * d.y, -self.s * d.x + self.c * d.y);
         let mut heading = units::wrap_pi(p.heading - self.heading);
@@ -145,7 +146,7 @@ impl AxisFrame {
 
     /// A frame state in east-north: `T x + [o, 0]`, `T P T^T`, with `T = blockdiag(R, R)` and
     /// `R` the rotation by `+psi0`.
-    fn world_of(self, g: &GaussianState) -> GaussianState {
+    pub(crate) fn world_of(self, g: &GaussianState) -> GaussianState {
         let (c, s) = (self.c, self.s);
         let m = &g.mean;
         let mean = StateVector::new(

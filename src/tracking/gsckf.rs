@@ -270,7 +270,9 @@ impl GsCkfRun<'_> {
     }
 }
 
+pub mod cones;
 mod split;
+pub use cones::run_gsckf_cones;
 pub use split::{Nonlinearity, nonlinearity, split_three, split_two};
 use split::{nonlinearity_with_points, split_three_with};
 
@@ -279,13 +281,17 @@ use split::{nonlinearity_with_points, split_three_with};
 /// `L = chol(n P)` (so that sub-components sharing a covariance share the factor). The
 /// posterior's definiteness is not checked here: a split component's posteriors are merged,
 /// and the merge checks its result.
-fn cubature_update(
+///
+/// Generic over the measurement (a bearing, or a line array's conical angle): residuals are
+/// wrapped into (-pi, pi], which leaves a cone's differences (of angles in `[0, pi]`)
+/// unchanged.
+fn cubature_update<M: MeasurementModel<1>>(
     state: &GaussianState,
     l: &StateMatrix,
-    m: &BearingMeasurement,
+    z: f64,
+    model: &M,
 ) -> Result<(GaussianState, Innovation<1>)> {
     let x = &state.mean;
-    let model = &m.model;
     let z0 = model.predict(x)[0];
     let mut zs = [0.0; 2 * STATE_DIM];
     let mut mean_off = 0.0;
@@ -299,7 +305,7 @@ fn cubature_update(
     }
     let w = 1.0 / (2 * STATE_DIM) as f64;
     let z_bar = units::wrap_pi(z0 + w * mean_off);
-    let mut s = model.sd_rad * model.sd_rad;
+    let mut s = model.noise()[(0, 0)];
     let mut pxz = StateVector::zeros();
     for i in 0..STATE_DIM {
         let rp = units::wrap_pi(zs[i] - z_bar);
@@ -313,7 +319,7 @@ fn cubature_update(
         });
     }
     let k = pxz / s;
-    let nu = units::wrap_pi(m.value[0] - z_bar);
+    let nu = units::wrap_pi(z - z_bar);
     let mean = x + k * nu;
     let cov = symmetrise(&(state.cov - k * pxz.transpose()));
     let out = GaussianState { mean, cov };
@@ -331,102 +337,24 @@ fn cubature_update(
 impl TrackerRun for GsCkfRun<'_> {
     fn step(&mut self, m: &BearingMeasurement) -> Result<()> {
         let cfg = &self.gs.config;
-        let ckf = &self.gs.ckf;
         let dt = m.t_s - self.t_s;
-        let n = self.states.len();
-        let mut states = Vec::with_capacity(n + 2);
-        let mut log_w = Vec::with_capacity(n + 2);
-        let mut nonlin = Vec::with_capacity(n + 2);
-        let mut prior_log_w = Vec::with_capacity(3 * n);
-        let mut innovations = Vec::with_capacity(3 * n);
-        let mut first_error: Option<Error> = None;
-        let mut alive = n;
-        let mut splits = 0;
-        for (s, &lw) in self.states.iter().zip(&self.log_w) {
-            let res: Result<()> = (|| {
-                let pred = ckf.predict(s, self.motion, dt)?;
-                let (nl, pts, zs) = nonlinearity_with_points(ckf, &pred.state, &m.model)?;
-                let nu = nl.measure;
-                let may_split = !cfg.keep_splits || alive + 2 <= cfg.max_components;
-                if nu > cfg.split_threshold && may_split {
-                    let (ws, subs) = split_three_with(
-                        &pred.state,
-                        &nl.direction,
-                        nl.direction_mahalanobis2,
-                        cfg.eta,
-                    )?;
-                    // The three share one covariance, hence one factor of their points.
-                    let factor = cholesky(subs[0].cov * 4.0, "GS-CKF split: sub-covariance")?;
-                    let mut sub_states = [pred.state; 3];
-                    let mut sub_lw = [0.0; 3];
-                    let mut ns = 0;
-                    for (wa, sub) in ws.iter().zip(&subs) {
-                        match cubature_update(sub, factor.l(), m) {
-                            Ok((st, inn)) => {
-                                let lp = lw + wa.ln();
-                                prior_log_w.push(lp);
-                                innovations.push(inn);
-                                sub_lw[ns] = lp + mixture::log_likelihood(&inn);
-                                sub_states[ns] = st;
-                                ns += 1;
-                            }
-                            Err(e) => {
-                                first_error.get_or_insert(e);
-                            }
-                        }
-                    }
-                    if ns == 0 {
-                        return Err(first_error.clone().unwrap_or_else(|| {
-                            Error::invalid("GS-CKF", "split", "no sub-component updated")
-                        }));
-                    }
-                    let (sub_states, sub_lw) = (&sub_states[..ns], &sub_lw[..ns]);
-                    splits += 1;
-                    if cfg.keep_splits {
-                        for st in sub_states {
-                            check_spd(&st.cov, "GS-CKF update: sub-component covariance")?;
-                        }
-                        alive += ns - 1;
-                        for (st, l) in sub_states.iter().zip(sub_lw) {
-                            states.push(*st);
-                            log_w.push(*l);
-                            nonlin.push(nu);
-                        }
-                    } else {
-                        let total = log_sum_exp(sub_lw);
-                        let mut rel = [0.0; 3];
-                        for (r, l) in rel.iter_mut().zip(sub_lw) {
-                            *r = (l - total).exp();
-                        }
-                        states.push(mixture::merge(&rel[..ns], sub_states)?);
-                        log_w.push(total);
-                        nonlin.push(nu);
-                    }
-                } else {
-                    let u = if pred.propagated.is_none() {
-                        // The same points and bearings `ckf.update` would draw and evaluate.
-                        let zs = zs.map(nalgebra::Vector1::new);
-                        ckf.update_from_points(&pred.state, &pts, &zs, &m.value, &m.model)?
-                    } else {
-                        ckf.update(&pred, &m.value, &m.model)?
-                    };
-                    prior_log_w.push(lw);
-                    innovations.push(u.innovation);
-                    log_w.push(lw + mixture::log_likelihood(&u.innovation));
-                    states.push(u.state);
-                    nonlin.push(nu);
-                }
-                Ok(())
-            })();
-            if let Err(e) = res {
-                first_error.get_or_insert(e);
-                alive -= 1;
-            }
-        }
-        if states.is_empty() {
-            return Err(first_error
-                .unwrap_or_else(|| Error::invalid("GS-CKF", "components", "no component left")));
-        }
+        let StepParts {
+            states,
+            mut log_w,
+            nonlin,
+            mut prior_log_w,
+            innovations,
+            splits,
+        } = step_components(
+            self.gs,
+            self.motion,
+            &self.states,
+            &self.log_w,
+            dt,
+            &m.value,
+            &m.model,
+        )?;
+        let mut states = states;
         mixture::normalise_log_weights(&mut prior_log_w)?;
         let innovation =
             mixture::mixture_innovation(&mixture::weights_of(&prior_log_w), &innovations);
@@ -457,6 +385,138 @@ impl TrackerRun for GsCkfRun<'_> {
     fn extras(&self) -> TrackerExtras {
         mixture::mixture_extras(&self.log_w)
     }
+}
+
+/// What one step of the components gives before the mixture is normalised: the updated
+/// (sub-)components with their log-weights (prior log-weight plus log-likelihood) and
+/// nonlinearity measures, the prior log-weights and innovations of every update (for the
+/// mixture innovation), and the number of three-way splits.
+pub(crate) struct StepParts {
+    pub(crate) states: Vec<GaussianState>,
+    pub(crate) log_w: Vec<f64>,
+    pub(crate) nonlin: Vec<f64>,
+    pub(crate) prior_log_w: Vec<f64>,
+    pub(crate) innovations: Vec<Innovation<1>>,
+    pub(crate) splits: usize,
+}
+
+/// Steps 1 to 4 of the module documentation for every component of `(in_states,
+/// in_log_w)` with the measurement `value` of `model` after `dt`; the component loop of
+/// [`GsCkfRun`]'s step, shared with the line-array mixture ([`cones`]). `Err` when no
+/// component could be updated (the first error).
+pub(crate) fn step_components<M: MeasurementModel<1>>(
+    gs: &GsCkf,
+    motion: &NearlyConstantVelocity,
+    in_states: &[GaussianState],
+    in_log_w: &[f64],
+    dt: f64,
+    value: &nalgebra::Vector1<f64>,
+    model: &M,
+) -> Result<StepParts> {
+    let cfg = &gs.config;
+    let ckf = &gs.ckf;
+    let n = in_states.len();
+    let mut states = Vec::with_capacity(n + 2);
+    let mut log_w = Vec::with_capacity(n + 2);
+    let mut nonlin = Vec::with_capacity(n + 2);
+    let mut prior_log_w = Vec::with_capacity(3 * n);
+    let mut innovations = Vec::with_capacity(3 * n);
+    let mut first_error: Option<Error> = None;
+    let mut alive = n;
+    let mut splits = 0;
+    for (s, &lw) in in_states.iter().zip(in_log_w) {
+        let res: Result<()> = (|| {
+            let pred = ckf.predict(s, motion, dt)?;
+            let (nl, pts, zs) = nonlinearity_with_points(ckf, &pred.state, model)?;
+            let nu = nl.measure;
+            let may_split = !cfg.keep_splits || alive + 2 <= cfg.max_components;
+            if nu > cfg.split_threshold && may_split {
+                let (ws, subs) = split_three_with(
+                    &pred.state,
+                    &nl.direction,
+                    nl.direction_mahalanobis2,
+                    cfg.eta,
+                )?;
+                // The three share one covariance, hence one factor of their points.
+                let factor = cholesky(subs[0].cov * 4.0, "GS-CKF split: sub-covariance")?;
+                let mut sub_states = [pred.state; 3];
+                let mut sub_lw = [0.0; 3];
+                let mut ns = 0;
+                for (wa, sub) in ws.iter().zip(&subs) {
+                    match cubature_update(sub, factor.l(), value[0], model) {
+                        Ok((st, inn)) => {
+                            let lp = lw + wa.ln();
+                            prior_log_w.push(lp);
+                            innovations.push(inn);
+                            sub_lw[ns] = lp + mixture::log_likelihood(&inn);
+                            sub_states[ns] = st;
+                            ns += 1;
+                        }
+                        Err(e) => {
+                            first_error.get_or_insert(e);
+                        }
+                    }
+                }
+                if ns == 0 {
+                    return Err(first_error.clone().unwrap_or_else(|| {
+                        Error::invalid("GS-CKF", "split", "no sub-component updated")
+                    }));
+                }
+                let (sub_states, sub_lw) = (&sub_states[..ns], &sub_lw[..ns]);
+                splits += 1;
+                if cfg.keep_splits {
+                    for st in sub_states {
+                        check_spd(&st.cov, "GS-CKF update: sub-component covariance")?;
+                    }
+                    alive += ns - 1;
+                    for (st, l) in sub_states.iter().zip(sub_lw) {
+                        states.push(*st);
+                        log_w.push(*l);
+                        nonlin.push(nu);
+                    }
+                } else {
+                    let total = log_sum_exp(sub_lw);
+                    let mut rel = [0.0; 3];
+                    for (r, l) in rel.iter_mut().zip(sub_lw) {
+                        *r = (l - total).exp();
+                    }
+                    states.push(mixture::merge(&rel[..ns], sub_states)?);
+                    log_w.push(total);
+                    nonlin.push(nu);
+                }
+            } else {
+                let u = if pred.propagated.is_none() {
+                    // The same points and bearings `ckf.update` would draw and evaluate.
+                    let zs = zs.map(nalgebra::Vector1::new);
+                    ckf.update_from_points(&pred.state, &pts, &zs, value, model)?
+                } else {
+                    ckf.update(&pred, value, model)?
+                };
+                prior_log_w.push(lw);
+                innovations.push(u.innovation);
+                log_w.push(lw + mixture::log_likelihood(&u.innovation));
+                states.push(u.state);
+                nonlin.push(nu);
+            }
+            Ok(())
+        })();
+        if let Err(e) = res {
+            first_error.get_or_insert(e);
+            alive -= 1;
+        }
+    }
+    if states.is_empty() {
+        return Err(first_error
+            .unwrap_or_else(|| Error::invalid("GS-CKF", "components", "no component left")));
+    }
+    Ok(StepParts {
+        states,
+        log_w,
+        nonlin,
+        prior_log_w,
+        innovations,
+        splits,
+    })
 }
 
 fn log_sum_exp(l: &[f64]) -> f64 {

@@ -8,7 +8,8 @@ use crate::units;
 use super::bearing::{BearingMeasurement, BearingModel};
 use super::filter::Innovation;
 use super::init::BearingPrior;
-use super::models::MotionModel;
+use super::line_array::LineArrayModel;
+use super::models::{MeasurementModel, MotionModel};
 use super::ncv::NearlyConstantVelocity;
 use super::state::{
     Chol, GaussianState, StateMatrix, StateVector, check_spd, cholesky, symmetrise,
@@ -222,11 +223,52 @@ fn f_times(p: &StateMatrix, dt: f64) -> StateMatrix {
     out
 }
 
-/// One bearing of the batch: its time, value and model, and the transition into it.
+/// What a sample of the batch measures: a bearing, or a line array's conical angle (the
+/// line-array MAP of [`cones`]).
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum SampleModel {
+    /// A bearing (residuals wrapped).
+    Bearing(BearingModel),
+    /// A conical angle (plain residuals; the Jacobian of [`LineArrayModel`]).
+    Cone(LineArrayModel),
+}
+
+impl SampleModel {
+    /// The noise standard deviation, rad.
+    #[inline]
+    fn sd_rad(&self) -> f64 {
+        match self {
+            SampleModel::Bearing(m) => m.sd_rad,
+            SampleModel::Cone(m) => m.sd_rad,
+        }
+    }
+
+    /// The residual `z - h(x)` (wrapped for a bearing) and the position part of the
+    /// Jacobian `H` at `x`; `None` if the target is closer to the sensor than
+    /// `sqrt(min_r2)` (or on it).
+    #[inline]
+    fn residual(&self, z: f64, x: &StateVector, min_r2: f64) -> Option<(f64, [f64; 2])> {
+        match self {
+            SampleModel::Bearing(m) => bearing_residual(z, m, x, min_r2),
+            SampleModel::Cone(m) => {
+                let dx = x[0] - m.sensor.x;
+                let dy = x[1] - m.sensor.y;
+                let r2 = dx * dx + dy * dy;
+                if !(r2 > min_r2.max(1e-12) && r2.is_finite()) {
+                    return None;
+                }
+                let h = m.jacobian(x);
+                Some((z - m.predict(x)[0], [h[(0, 0)], h[(0, 1)]]))
+            }
+        }
+    }
+}
+
+/// One measurement of the batch: its time, value and model, and the transition into it.
 #[derive(Debug, Clone, Copy)]
 struct Sample {
     z: f64,
-    model: BearingModel,
+    model: SampleModel,
     /// Step from the previous sample, s.
     dt: f64,
     /// `Q_j` and its Cholesky factor; `None` for a deterministic transition.
@@ -258,6 +300,9 @@ pub(crate) struct MapRun<'a> {
     pp: Vec<StateMatrix>,
     xf: Vec<StateVector>,
     pf: Vec<StateMatrix>,
+    /// The Laplace log-evidence `ln p(z_1..k)` at the last forward pass (the prediction
+    /// error decomposition of the linearised problem: see [`cones`]).
+    log_evidence: f64,
     summary: GaussianState,
     innovation: Option<Innovation<1>>,
     t_s: f64,
@@ -311,6 +356,7 @@ impl<'a> MapRun<'a> {
             pp: Vec::with_capacity(32),
             xf: Vec::with_capacity(32),
             pf: Vec::with_capacity(32),
+            log_evidence: 0.0,
             summary,
             innovation: None,
             t_s: first.t_s,
@@ -335,9 +381,9 @@ impl<'a> MapRun<'a> {
         for s in &self.samples {
             x[0] += s.dt * x[2];
             x[1] += s.dt * x[3];
-            match bearing_residual(s.z, &s.model, &x, self.min_r2) {
+            match s.model.residual(s.z, &x, self.min_r2) {
                 Some((r, _)) => {
-                    let r = r / s.model.sd_rad;
+                    let r = r / s.model.sd_rad();
                     j += 0.5 * r * r;
                 }
                 None => return f64::INFINITY,
@@ -378,7 +424,12 @@ impl<'a> MapRun<'a> {
 
     /// Adds a bearing and re-solves (the tracker's step).
     pub(crate) fn add(&mut self, m: &BearingMeasurement) -> Result<()> {
-        let dt = m.t_s - self.t_s;
+        self.add_sample(m.t_s, m.value[0], SampleModel::Bearing(m.model))
+    }
+
+    /// Adds a measurement `z` of `model` at `t_s` and re-solves.
+    pub(crate) fn add_sample(&mut self, t_s: f64, z: f64, model: SampleModel) -> Result<()> {
+        let dt = t_s - self.t_s;
         let q = self.motion.noise(dt);
         let qchol = if self.motion.q > 0.0 && dt > 0.0 {
             Chol::new(&q)
@@ -390,7 +441,7 @@ impl<'a> MapRun<'a> {
         } else {
             StateMatrix::zeros()
         };
-        if !m.value[0].is_finite() {
+        if !z.is_finite() {
             return Err(Error::NonFinite {
                 context: "batch MAP: bearing".to_string(),
             });
@@ -399,15 +450,17 @@ impl<'a> MapRun<'a> {
         let f = NearlyConstantVelocity::transition(dt);
         let xm = f * self.summary.mean;
         let pm = symmetrise(&(f * self.summary.cov * f.transpose() + q));
-        let (res, h) =
-            bearing_residual(m.value[0], &m.model, &xm, 0.0).ok_or_else(|| Error::NonFinite {
+        let (res, h) = model
+            .residual(z, &xm, 0.0)
+            .ok_or_else(|| Error::NonFinite {
                 context: "batch MAP: predicted target on the sensor".to_string(),
             })?;
         let hv = nalgebra::RowVector4::new(h[0], h[1], 0.0, 0.0);
-        let sv = (hv * pm * hv.transpose())[(0, 0)] + m.model.sd_rad * m.model.sd_rad;
+        let sd = model.sd_rad();
+        let sv = (hv * pm * hv.transpose())[(0, 0)] + sd * sd;
         self.samples.push(Sample {
-            z: m.value[0],
-            model: m.model,
+            z,
+            model,
             dt,
             q,
             qchol,
@@ -460,7 +513,7 @@ impl<'a> MapRun<'a> {
             cov: nalgebra::Matrix1::new(sv),
             nis,
         });
-        self.t_s = m.t_s;
+        self.t_s = t_s;
         Ok(())
     }
 
@@ -485,6 +538,7 @@ impl TrackerRun for MapRun<'_> {
     }
 }
 
+pub(crate) mod cones;
 mod solver;
 
 #[cfg(test)]

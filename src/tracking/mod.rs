@@ -77,6 +77,8 @@ mod map;
 pub mod mixture;
 mod models;
 mod mpekf;
+#[cfg(test)]
+mod native_cones_tests;
 mod ncv;
 mod pf;
 mod run;
@@ -94,11 +96,12 @@ pub use filter::{Filter, Innovation, Update};
 pub use gsckf::{GsCkf, GsCkfConfig, GsCkfRun};
 pub use init::{BearingPrior, PriorDraw, polar_covariance};
 pub use line_array::{ConeMeasurement, ConeNoise, LineArrayModel, Side, branch_bearings};
+pub use map::cones::run_map_cones;
 pub use map::{BatchMap, MapConfig};
 pub use models::{LinearMeasurement, Measurement, MeasurementModel, MotionModel};
 pub use mpekf::{MpEkf, MpEkfConfig};
 pub use ncv::NearlyConstantVelocity;
-pub use pf::{ParticleFilter, PfConfig};
+pub use pf::{ParticleFilter, PfConfig, run_pf_cones};
 pub use run::{
     FilterFailure, TrackPoint, run_bearings, run_bearings_into, run_from, run_from_into,
 };

@@ -242,10 +242,12 @@ impl TrackerRun for PfRun {
 }
 
 mod cloud;
+pub mod cones;
 mod rng;
 use cloud::ParticleCloud;
 #[cfg(test)]
 use cloud::{atan2_lane, exp_neg};
+pub use cones::run_pf_cones;
 use rng::ParticleRng;
 
 #[cfg(test)]

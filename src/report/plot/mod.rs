@@ -41,8 +41,8 @@ pub mod style;
 mod svg;
 
 pub use engagement::{
-    Engagement, EngagementOptions, Estimate, EstimateSeries, RunEstimates, Snapshot, TimeWindow,
-    Track, run_estimates,
+    Engagement, EngagementOptions, Estimate, EstimateSeries, GhostSeries, RunEstimates, Snapshot,
+    TimeWindow, Track, run_estimates,
 };
 pub use study::{PER_STEP_COLUMNS, SUMMARY_COLUMNS, Study, StudySeries, anees_band, plot_study};
 

@@ -42,10 +42,14 @@ pub fn nonlinearity(
 
 /// [`nonlinearity`], also returning the cubature points it drew and their bearings, so that
 /// an unsplit component's update reuses them instead of factorising and evaluating again.
-pub(super) fn nonlinearity_with_points(
+///
+/// Generic over the measurement: a line array's conical angle (a function of position
+/// only, like the bearing) uses the same formulas, its differences of angles in `[0, pi]`
+/// left unchanged by the wrap.
+pub(super) fn nonlinearity_with_points<M: MeasurementModel<1>>(
     ckf: &SigmaPointKf,
     state: &GaussianState,
-    model: &BearingModel,
+    model: &M,
 ) -> Result<(
     Nonlinearity,
     [StateVector; SIGMA_POINTS],

@@ -16,9 +16,9 @@ impl MapRun<'_> {
                 let w = x - propagate(&traj[i], s.dt);
                 j += 0.5 * w.dot(&qc.solve(&w));
             }
-            match bearing_residual(s.z, &s.model, x, self.min_r2) {
+            match s.model.residual(s.z, x, self.min_r2) {
                 Some((r, _)) => {
-                    let r = r / s.model.sd_rad;
+                    let r = r / s.model.sd_rad();
                     j += 0.5 * r * r;
                 }
                 None => return f64::INFINITY,
@@ -48,14 +48,17 @@ impl MapRun<'_> {
         self.pp.push(self.p0);
         self.xf.push(self.m0);
         self.pf.push(self.p0);
+        let mut log_evidence = 0.0;
         for i in 0..k {
             let s = self.samples[i];
             let xm = propagate(&self.xf[i], s.dt);
             // F P F^T in the NCV closed form (exactly symmetric), plus Q_j.
             let pm = DETERMINISTIC.predict_covariance(&xm, &self.pf[i], s.dt) + s.q;
             let xl = &lin[i + 1];
-            let (res, h) =
-                bearing_residual(s.z, &s.model, xl, 0.0).ok_or_else(|| Error::NonFinite {
+            let (res, h) = s
+                .model
+                .residual(s.z, xl, 0.0)
+                .ok_or_else(|| Error::NonFinite {
                     context: "batch MAP: target on the sensor".to_string(),
                 })?;
             // Innovation of the pseudo-measurement y = res + H xl against H xm.
@@ -66,13 +69,14 @@ impl MapRun<'_> {
                 pm[(2, 0)] * h[0] + pm[(2, 1)] * h[1],
                 pm[(3, 0)] * h[0] + pm[(3, 1)] * h[1],
             );
-            let r = s.model.sd_rad * s.model.sd_rad;
+            let r = s.model.sd_rad() * s.model.sd_rad();
             let sv = h[0] * ph[0] + h[1] * ph[1] + r;
             if !(sv > 0.0 && sv.is_finite()) {
                 return Err(Error::NonFinite {
                     context: "batch MAP: innovation variance".to_string(),
                 });
             }
+            log_evidence -= 0.5 * (nu * nu / sv + (std::f64::consts::TAU * sv).ln());
             let kg = ph / sv;
             let xu = xm + kg * nu;
             // Joseph form with A = I - K H in its rank-one form (as in the EKF):
@@ -90,6 +94,7 @@ impl MapRun<'_> {
             self.xf.push(xu);
             self.pf.push(pu);
         }
+        self.log_evidence = log_evidence;
         Ok(())
     }
 

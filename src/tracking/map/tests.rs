@@ -58,10 +58,10 @@ fn whitened(run: &MapRun<'_>, n: &[f64]) -> (Vec<f64>, DMatrix<f64>, Vec<StateVe
         d = DMatrix::from_fn(4, 4, |a, b| f[(a, b)]) * &d;
         d.view_mut((0, 4 + 4 * j), (4, 4)).copy_from(lq);
         traj.push(x);
-        let (res, h) = bearing_residual(s.z, &s.model, &x, 0.0).unwrap();
-        r.push(res / s.model.sd_rad);
+        let (res, h) = s.model.residual(s.z, &x, 0.0).unwrap();
+        r.push(res / s.model.sd_rad());
         for c in 0..m {
-            jac[(m + j, c)] = -(h[0] * d[(0, c)] + h[1] * d[(1, c)]) / s.model.sd_rad;
+            jac[(m + j, c)] = -(h[0] * d[(0, c)] + h[1] * d[(1, c)]) / s.model.sd_rad();
         }
     }
     (r, jac, traj)

@@ -4,7 +4,10 @@
 
 use nalgebra::Vector2;
 
-use super::{Engagement, EngagementOptions, Estimate, EstimateSeries, Snapshot, TimeWindow, Track};
+use super::{
+    Engagement, EngagementOptions, Estimate, EstimateSeries, GhostSeries, Snapshot, TimeWindow,
+    Track,
+};
 use crate::cable::{self, TowModel};
 use crate::error::Result;
 use crate::scenario::{Scenario, try_regular_times};
@@ -132,6 +135,7 @@ impl Engagement {
             target,
             target_label: "target track (nominal, constant velocity)".to_string(),
             estimates: Vec::new(),
+            ghosts: Vec::new(),
             zoom: manoeuvre_window(ship.as_ref(), &track.ship, opts.zoom_after_s),
         })
     }
@@ -145,12 +149,21 @@ pub struct RunEstimates {
     pub truth: Track,
     /// One series per filter x sensor model.
     pub series: Vec<EstimateSeries>,
+    /// On a line-array scenario, the mirror (wrong-side) hypothesis of each series (empty
+    /// for bearings).
+    pub ghosts: Vec<GhostSeries>,
 }
 
 /// Runs run `run` of seed `seed` of the scenario's engagement (the same run as `mc --seed`
 /// and `measure`) and collects the estimates of every tracker x sensor pair (built-in
 /// trackers, [`crate::engagement::registry::builtin_tracker`], or a user's). A tracker that
 /// fails numerically contributes the estimates up to the failure.
+///
+/// On a line-array scenario the trackers run on the run's conical angles as two-hypothesis
+/// trackers ([`crate::engagement::Engagement::evaluate_cones`]: by name, so only
+/// [`CONE_FILTERS`](crate::engagement::line_array::CONE_FILTERS)), told the array pose by
+/// the sensor model of the same name; the series is the merged estimate and the ghost the
+/// hypothesis started on the side the target is not on.
 pub fn run_estimates(
     sc: &Scenario,
     seed: u64,
@@ -169,6 +182,48 @@ pub fn run_estimates(
             .collect(),
     };
     let mut series = Vec::new();
+    let mut ghosts = Vec::new();
+    if e.line_array.is_some() {
+        for &f in trackers {
+            for &s in sensors {
+                let model = match s {
+                    crate::sensor::SensorModel::Ship => crate::sensor::ArrayPoseModel::Ship,
+                    crate::sensor::SensorModel::Wake => crate::sensor::ArrayPoseModel::Wake,
+                    crate::sensor::SensorModel::Cable => crate::sensor::ArrayPoseModel::Cable,
+                };
+                let o = e.evaluate_cones(&draw, f.name(), model)?;
+                let wrong = o.true_side.mirror();
+                series.push(EstimateSeries {
+                    filter: f.name().to_string(),
+                    sensor: s.name().to_string(),
+                    estimates: o
+                        .points
+                        .iter()
+                        .map(|p| Estimate {
+                            t_s: p.t_s,
+                            pos: p.merged.position(),
+                            cov: p.merged.cov.fixed_view::<2, 2>(0, 0).into_owned(),
+                        })
+                        .collect(),
+                    ellipse_every: 3,
+                });
+                ghosts.push(GhostSeries {
+                    filter: f.name().to_string(),
+                    sensor: s.name().to_string(),
+                    pos: o
+                        .points
+                        .iter()
+                        .map(|p| p.hypothesis(wrong).position())
+                        .collect(),
+                });
+            }
+        }
+        return Ok(RunEstimates {
+            truth,
+            series,
+            ghosts,
+        });
+    }
     for &f in trackers {
         for &s in sensors {
             let mut track = Vec::new();
@@ -189,5 +244,9 @@ pub fn run_estimates(
             });
         }
     }
-    Ok(RunEstimates { truth, series })
+    Ok(RunEstimates {
+        truth,
+        series,
+        ghosts,
+    })
 }

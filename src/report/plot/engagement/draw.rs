@@ -36,6 +36,7 @@ impl Engagement {
         for e in &self.estimates {
             r.add_all(e.estimates.iter().map(|x| &x.pos));
         }
+        self.add_ghost_extent(&mut r);
         r
     }
 
@@ -54,7 +55,7 @@ impl Engagement {
     }
 
     /// The snapshot interval in words ("every 2 min"), or the count when irregular.
-    fn snapshot_words(&self) -> String {
+    pub(super) fn snapshot_words(&self) -> String {
         let t: Vec<f64> = self.snapshots.iter().map(|s| s.t_s).collect();
         if t.len() >= 2 {
             let d = t[1] - t[0];
@@ -143,6 +144,7 @@ impl Engagement {
                 ),
             });
         }
+        v.extend(self.ghost_legend());
         v
     }
 
@@ -219,84 +221,6 @@ impl Engagement {
             root.present()?;
         }
         Ok(doc.finish(&self.title))
-    }
-
-    /// True when some snapshot has a side view (a 3-D cable).
-    fn has_side_view(&self) -> bool {
-        self.snapshots.iter().any(|s| !s.side.is_empty())
-    }
-
-    /// The side view: every snapshot's cable and array as depth (down) against along-track
-    /// distance, metres, the vertical exaggerated.
-    fn draw_side(&self, doc: &SvgDoc, area: &Area) -> Result<()> {
-        let (aw, _) = area.dim_in_pixel();
-        let (cap, body) = area.split_vertically(30);
-        let mut r = Rect::empty();
-        for s in &self.snapshots {
-            r.add_all(&s.side);
-        }
-        if r.is_empty() {
-            return Ok(());
-        }
-        let depth_max = r.y1.max(1.0) * 1.08;
-        let pad = 0.02 * r.width().max(1.0);
-        let (x0, x1) = (r.x0 - pad, r.x1 + pad);
-        let exaggeration = ((x1 - x0) / depth_max) / (f64::from(aw) / 220.0);
-        draw_centered(
-            doc,
-            &cap,
-            &format!(
-                "Side view {}: depth against along-track distance (vertical exaggerated {}x)",
-                self.snapshot_words(),
-                tick_label(exaggeration.round().max(1.0))
-            ),
-            (aw as i32 / 2, 6),
-            bold(PANEL_TITLE_PX),
-            "panel-title",
-        )?;
-        // y is minus the depth, so that the surface is at the top.
-        let mut chart = ChartBuilder::on(&body)
-            .margin_top(4)
-            .margin_right(20)
-            .margin_left(8)
-            .margin_bottom(6)
-            .x_label_area_size(46)
-            .y_label_area_size(64)
-            .build_cartesian_2d(x0..x1, -depth_max..0.0)?;
-        let fmt = |v: &f64| tick_label(*v);
-        let fmt_depth = |v: &f64| tick_label(-*v + 0.0);
-        doc.tagged(Tag::solid("axes side"), || {
-            house_mesh(
-                chart
-                    .configure_mesh()
-                    .x_desc("along-track distance (m)")
-                    .y_desc("depth (m)")
-                    .x_label_formatter(&fmt)
-                    .y_label_formatter(&fmt_depth)
-                    .x_labels(10)
-                    .y_labels(5),
-            )
-            .draw()
-        })?;
-        let draw = |pts: &[Vector2<f64>], color: RGBAColor, width: u32, class: &str| {
-            doc.set_tag(Some(Tag::solid(format!("{class} side"))));
-            let xy: Vec<(f64, f64)> = pts.iter().map(|p| (p.x, -p.y)).collect();
-            let r = chart
-                .plotting_area()
-                .draw(&PathElement::new(xy, color.stroke_width(width)));
-            doc.set_tag(None);
-            r
-        };
-        for s in &self.snapshots {
-            let (cable, array) = s.side_parts();
-            for part in cable {
-                draw(part, style::CABLE_GREY.to_rgba(), 1, "snapshot-cable")?;
-            }
-            if !array.is_empty() {
-                draw(array, ARRAY_TINT.to_rgba(), 3, "snapshot-array")?;
-            }
-        }
-        Ok(())
     }
 
     /// Draws one panel. `extent` (m) is what must be visible; `outline` (m) is a region to
@@ -398,6 +322,7 @@ impl Engagement {
         }
         // Estimates in the overview only: the zoom panel is about the towed system.
         if zoom.is_none() {
+            self.draw_ghosts(&p)?;
             for e in &self.estimates {
                 self.draw_estimates(&p, e)?;
             }
@@ -493,7 +418,7 @@ impl Engagement {
 }
 
 /// The snapshots' array: the cable-model hue, lighter.
-const ARRAY_TINT: RGBColor = RGBColor(0x7f, 0xce, 0xb9);
+pub(super) const ARRAY_TINT: RGBColor = RGBColor(0x7f, 0xce, 0xb9);
 
 /// Opacity of the ellipses.
 const ELLIPSE_ALPHA: f64 = 0.75;
@@ -501,7 +426,7 @@ const ELLIPSE_ALPHA: f64 = 0.75;
 type XyChart<'a> = ChartContext<'a, TaggedSvg, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 /// Draws in one panel: data in metres, scaled by `f` to the panel's unit, clipped to `vis`.
-struct Painter<'a, 'b> {
+pub(super) struct Painter<'a, 'b> {
     doc: &'a SvgDoc,
     chart: &'a XyChart<'b>,
     f: f64,
@@ -537,7 +462,13 @@ impl Painter<'_, '_> {
     }
 
     /// A polyline in metres.
-    fn path(&self, pts: &[Vector2<f64>], color: &RGBAColor, width: u32, tag: Tag) -> Result<()> {
+    pub(super) fn path(
+        &self,
+        pts: &[Vector2<f64>],
+        color: &RGBAColor,
+        width: u32,
+        tag: Tag,
+    ) -> Result<()> {
         let scaled: Vec<Vector2<f64>> = pts.iter().map(|p| p * self.f).collect();
         self.path_units(&scaled, color, width, tag)
     }

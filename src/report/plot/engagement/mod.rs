@@ -6,10 +6,12 @@
 //!
 //! This module holds the picture's data and its validation; the side computations that
 //! fill it from a scenario or a run are in `compute`, drawing the panels and the legend in
-//! `draw`.
+//! `draw`, the side view in `side`.
 
 mod compute;
 mod draw;
+mod ghost;
+mod side;
 
 pub use self::compute::{RunEstimates, run_estimates};
 
@@ -175,6 +177,20 @@ pub struct EstimateSeries {
     pub ellipse_every: usize,
 }
 
+/// The mirror (wrong-side) hypothesis of a line-array tracker in one run: the track of the
+/// hypothesis started on the side the target is *not* on, drawn dashed and faded beside
+/// that tracker's estimates (the "ghost" a line array cannot tell from the target until
+/// the array turns).
+#[derive(Debug, Clone, PartialEq)]
+pub struct GhostSeries {
+    /// Filter name (as its [`EstimateSeries`]).
+    pub filter: String,
+    /// Array-pose model name: sets the hue, as for the estimates.
+    pub sensor: String,
+    /// The hypothesis's estimated positions, m, in time order.
+    pub pos: Vec<Vector2<f64>>,
+}
+
 /// A time interval, s.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TimeWindow {
@@ -214,6 +230,8 @@ pub struct Engagement {
     pub target_label: String,
     /// Estimates to draw with their 2-sigma ellipses (none, one run, or several).
     pub estimates: Vec<EstimateSeries>,
+    /// Mirror-hypothesis tracks of line-array trackers (empty for bearings).
+    pub ghosts: Vec<GhostSeries>,
     /// The time window of the enlarged second panel (the manoeuvre); `None`: one panel.
     pub zoom: Option<TimeWindow>,
 }
@@ -338,6 +356,19 @@ impl Engagement {
                 covariance_ellipse(est.pos, &est.cov, 2.0, 8).map_err(|m| {
                     Error::invalid(SOURCE, format!("estimates[{i}].estimates[{k}]"), m)
                 })?;
+            }
+        }
+        for (i, g) in self.ghosts.iter().enumerate() {
+            if let Some(k) = g
+                .pos
+                .iter()
+                .position(|p| !(p.x.is_finite() && p.y.is_finite()))
+            {
+                return Err(Error::invalid(
+                    SOURCE,
+                    format!("ghosts[{i}].pos[{k}]"),
+                    "positions must be finite",
+                ));
             }
         }
         if let Some(w) = &self.zoom {
