@@ -129,3 +129,63 @@ fn bad_cone_files_are_refused() {
 fn join(rows: &[Vec<String>]) -> String {
     rows.iter().map(|r| r.join(",") + "\n").collect()
 }
+
+/// The trackers that handle both sides natively run on recorded cones (`track --cones
+/// --filter gsckf|pf|map`, `pf` from `--seed`/`--run`'s stream) and in a line-array study
+/// (`mc --filters gsckf,pf,map`): `p_side` starts at 1/2 and ends resolved on the true
+/// (port) side for run 0 of seed 1, as for the default RP-UKF; the study's table has a row
+/// per tracker and sensor and its p_true file a column per pair.
+#[test]
+fn the_native_trackers_run_on_cones() {
+    let f = tmp("cones-native.csv");
+    std::fs::write(&f, measure(true)).unwrap();
+    let sc = scenario();
+    for filter in ["gsckf", "pf", "map"] {
+        let (code, out, err) = run(&[
+            "track",
+            "--scenario",
+            &sc,
+            "--cones",
+            f.to_str().unwrap(),
+            "--filter",
+            filter,
+            "--seed",
+            "1",
+        ]);
+        assert_eq!(code, 0, "{filter}: {err}");
+        assert!(err.contains(&format!("two-hypothesis {filter}")), "{err}");
+        let lines: Vec<&str> = out.lines().collect();
+        let p = lines[0].split(',').position(|c| c == "p_side").unwrap();
+        let first: f64 = lines[1].split(',').nth(p).unwrap().parse().unwrap();
+        let last: f64 = lines[30].split(',').nth(p).unwrap().parse().unwrap();
+        assert_eq!(first, 0.5, "{filter}");
+        assert!(last < 0.01, "{filter}: {last}");
+    }
+    let dir = tmp("mc-native");
+    let (code, out, err) = run(&[
+        "mc",
+        "--scenario",
+        &sc,
+        "--sensors",
+        "cable,compass",
+        "--filters",
+        "gsckf,pf,map",
+        "--runs",
+        "4",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    for f in ["gsckf", "pf", "map"] {
+        for s in ["cable", "compass"] {
+            assert!(
+                out.lines()
+                    .any(|l| l.split_whitespace().take(2).eq([f, s].into_iter())),
+                "{f} {s} in\n{out}"
+            );
+        }
+    }
+    let p_true = std::fs::read_to_string(dir.join("line_array_p_true.csv")).unwrap();
+    let head = p_true.lines().next().unwrap();
+    assert!(head.contains("p_true_pf_cable") && head.contains("p_true_map_compass"), "{head}");
+}

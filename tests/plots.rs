@@ -865,9 +865,10 @@ fn a_line_array_run_draws_its_ghost_track_and_a_bearing_run_none() {
     assert!(!ghost.is_empty(), "the ghost is drawn");
     for g in &ghost {
         assert_eq!(g.name, "polyline");
-        assert_eq!(g.attr("stroke-dasharray"), "2 5");
+        assert_eq!(g.attr("stroke-dasharray"), "1 3");
         assert!(g.points() >= 2);
     }
+    assert!(!series(&els, &["ghost-point", "f-ekf", "s-cable", "overview"]).is_empty());
     assert!(series(&els, &["ghost-track", "zoom"]).is_empty());
     assert_eq!(
         series(&els, &["estimate-track", "f-ekf", "s-cable", "overview"]).len(),

@@ -509,6 +509,22 @@ impl Painter<'_, '_> {
         Ok(())
     }
 
+    /// A small hollow ring at a position in metres, when visible.
+    pub(super) fn ring(&self, at: Vector2<f64>, color: &RGBAColor, class: &str) -> Result<()> {
+        let q = at * self.f;
+        if !self.vis.contains(q) {
+            return Ok(());
+        }
+        self.doc.tagged(self.class(class), || {
+            self.chart.plotting_area().draw(&Circle::new(
+                (q.x, q.y),
+                3,
+                ShapeStyle::from(color).stroke_width(1),
+            ))
+        })?;
+        Ok(())
+    }
+
     /// A labelled start marker at a position in metres.
     fn marker(&self, at: Vector2<f64>, color: RGBColor, text: &str, class: &str) -> Result<()> {
         let q = at * self.f;

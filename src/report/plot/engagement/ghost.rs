@@ -1,6 +1,7 @@
 //! The ghost tracks of the engagement picture: each line-array tracker's mirror
-//! (wrong-side) hypothesis, drawn in its estimates' hue, faded and finely dashed, in the
-//! overview panel, with a legend entry of its own.
+//! (wrong-side) hypothesis, drawn in its estimates' hue, faded and finely dashed with a
+//! hollow ring at every sample (the estimates have filled dots), in the overview panel,
+//! with a legend entry of its own.
 
 use nalgebra::Vector2;
 use plotters::style::{Color, RGBAColor};
@@ -14,10 +15,10 @@ use crate::report::plot::svg::Tag;
 use crate::report::plot::{LegendEntry, Swatch};
 
 /// The ghost's dash pattern (finer than every filter's).
-const GHOST_DASH: &str = "2 5";
+const GHOST_DASH: &str = "1 3";
 
 /// The ghost's opacity.
-const GHOST_ALPHA: f64 = 0.55;
+const GHOST_ALPHA: f64 = 0.7;
 
 impl Engagement {
     fn ghost_color(sensor: &str) -> RGBAColor {
@@ -25,13 +26,13 @@ impl Engagement {
     }
 
     /// Grows the overview's extent `r` (of everything else) by the ghost positions that lie
-    /// within half its size of it: a mirror hypothesis near the engagement is shown whole,
+    /// within its size of it: a mirror hypothesis near the engagement is shown whole,
     /// one that runs away after the true side won is clipped at the panel's edge.
     pub(super) fn add_ghost_extent(&self, r: &mut Rect) {
         if r.is_empty() {
             return;
         }
-        let near = r.padded(0.5, 0.0);
+        let near = r.padded(1.0, 0.0);
         let pts: Vec<Vector2<f64>> = self
             .ghosts
             .iter()
@@ -64,15 +65,17 @@ impl Engagement {
     /// Draws the ghost tracks in a panel.
     pub(super) fn draw_ghosts(&self, p: &Painter<'_, '_>) -> Result<()> {
         for g in &self.ghosts {
+            let color = Self::ghost_color(&g.sensor);
+            let class = pair_class(&g.filter, &g.sensor);
             p.path(
                 &g.pos,
-                &Self::ghost_color(&g.sensor),
+                &color,
                 2,
-                Tag::dashed(
-                    format!("ghost-track {}", pair_class(&g.filter, &g.sensor)),
-                    Some(GHOST_DASH),
-                ),
+                Tag::dashed(format!("ghost-track {class}"), Some(GHOST_DASH)),
             )?;
+            for q in &g.pos {
+                p.ring(*q, &color, &format!("ghost-point {class}"))?;
+            }
         }
         Ok(())
     }
