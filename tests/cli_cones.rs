@@ -187,5 +187,8 @@ fn the_native_trackers_run_on_cones() {
     }
     let p_true = std::fs::read_to_string(dir.join("line_array_p_true.csv")).unwrap();
     let head = p_true.lines().next().unwrap();
-    assert!(head.contains("p_true_pf_cable") && head.contains("p_true_map_compass"), "{head}");
+    assert!(
+        head.contains("p_true_pf_cable") && head.contains("p_true_map_compass"),
+        "{head}"
+    );
 }

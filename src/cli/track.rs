@@ -34,7 +34,11 @@ pub struct TrackArgs {
     cones: Option<PathBuf>,
     #[command(flatten)]
     scenario: ScenarioArg,
-    /// Filter (default gsckf; with --cones rpukf).
+    // Optional so that `track --cones` can tell `--filter gsckf` from no `--filter` (its
+    // default is rpukf); the help keeps the bearing default's line.
+    /// Filter
+    ///
+    /// [default: gsckf]
     #[arg(long, value_parser = tracker_name())]
     filter: Option<String>,
     /// Where the sensor is (default: recorded when the file has sensor columns, else cable).

@@ -331,7 +331,7 @@ impl ConeCloud {
                 mean += StateVector::new(c.x[i], c.y[i], c.vx[i], c.vy[i]) * w;
             }
         }
-        if !(wsum > 0.0) {
+        if wsum.is_nan() || wsum <= 0.0 {
             return None;
         }
         mean /= wsum;
