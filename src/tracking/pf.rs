@@ -243,6 +243,7 @@ impl TrackerRun for PfRun {
 
 mod cloud;
 mod rng;
+mod simd;
 use cloud::ParticleCloud;
 #[cfg(test)]
 use cloud::{atan2_lane, exp_neg};

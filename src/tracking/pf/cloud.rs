@@ -24,8 +24,9 @@ pub(crate) struct ParticleCloud {
     pub(crate) logw: Vec<f64>,
     /// Normalised weights (after [`ParticleCloud::normalise`]).
     pub(crate) w: Vec<f64>,
-    /// Standard normals for one step (4 per particle).
-    noise: Vec<f64>,
+    /// Standard normals for one step (4 per particle; single precision, see
+    /// [`ParticleRng`]).
+    noise: Vec<f32>,
     /// Scratch: residuals, and the copies made by resampling.
     scratch: [Vec<f64>; 4],
     /// Scratch for resampling: `marks[k]` counts the particles whose copies end at `k`.
@@ -40,7 +41,7 @@ pub(crate) struct ParticleCloud {
 /// Fills `buf` with standard normals from `rng` (the vectorised Box-Muller transform of
 /// [`ParticleRng`]).
 #[inline(always)]
-fn fill_normals(buf: &mut [f64], rng: &mut ParticleRng) {
+fn fill_normals(buf: &mut [f32], rng: &mut ParticleRng) {
     rng.fill_normals_generic(buf);
 }
 
@@ -161,7 +162,12 @@ impl ParticleCloud {
             vy: filled(n, 0.0)?,
             logw: filled(n, -(n as f64).ln())?,
             w: filled(n, 1.0 / n as f64)?,
-            noise: filled(n.saturating_mul(4), 0.0)?,
+            noise: {
+                let len = n.saturating_mul(4);
+                let mut b = crate::limits::try_vec(len, "particle filter: particles")?;
+                b.resize(len, 0.0f32);
+                b
+            },
             scratch: [
                 filled(n, 0.0)?,
                 filled(n, 0.0)?,
@@ -209,7 +215,8 @@ impl ParticleCloud {
             .zip(self.y.iter_mut())
             .zip(self.vx.iter_mut().zip(self.vy.iter_mut()))
             .zip(e0.iter().zip(e1).zip(e2.iter().zip(&e3[..n])));
-        for (((x, y), (vx, vy)), ((a, b), (c, d))) in it {
+        for (((x, y), (vx, vy)), ((&a, &b), (&c, &d))) in it {
+            let (a, b, c, d) = (f64::from(a), f64::from(b), f64::from(c), f64::from(d));
             *x += l00 * a;
             *y += l10 * a + l11 * b;
             *vx += l20 * a + l21 * b + l22 * c;
@@ -259,11 +266,13 @@ impl ParticleCloud {
         let (e0, rest) = self.noise.split_at(n);
         let (e1, rest) = rest.split_at(n);
         let (e2, e3) = rest.split_at(n);
-        for (((p, v), a), b) in self.x.iter_mut().zip(self.vx.iter_mut()).zip(e0).zip(e1) {
+        for (((p, v), &a), &b) in self.x.iter_mut().zip(self.vx.iter_mut()).zip(e0).zip(e1) {
+            let (a, b) = (f64::from(a), f64::from(b));
             *p += dt * *v + l11 * a;
             *v += l21 * a + l22 * b;
         }
-        for (((p, v), a), b) in self.y.iter_mut().zip(self.vy.iter_mut()).zip(e2).zip(e3) {
+        for (((p, v), &a), &b) in self.y.iter_mut().zip(self.vy.iter_mut()).zip(e2).zip(e3) {
+            let (a, b) = (f64::from(a), f64::from(b));
             *p += dt * *v + l11 * a;
             *v += l21 * a + l22 * b;
         }
@@ -312,47 +321,6 @@ impl ParticleCloud {
             cov: nalgebra::Matrix1::new(s),
             nis,
         })
-    }
-
-    /// One update of the filter with the bearing `z` taken at `sensor` (noise `sd`) after
-    /// `dt`: propagate, weight, normalise, summarise, and resample and regularise when due
-    /// (steps 1 to 5 of [`super::ParticleFilter`]). Returns the innovation and the summary.
-    ///
-    /// On x86-64 processors with AVX2 the same code is compiled a second time with AVX2
-    /// enabled (four doubles per register instead of two) and chosen at run time. The
-    /// results are the same bits either way: the loops use integer operations and
-    /// correctly rounded IEEE operations on separate lanes only (Rust never fuses a
-    /// multiply and an add, and no sum is reassociated), whatever the vector width
-    /// (tested).
-    pub(crate) fn step_bearing(
-        &mut self,
-        config: &PfConfig,
-        motion: &NearlyConstantVelocity,
-        dt: f64,
-        (z, sensor, sd): (f64, &Vector2<f64>, f64),
-        rng: &mut ParticleRng,
-    ) -> Result<(Innovation<1>, GaussianState)> {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the processor supports AVX2 (checked just above).
-            return unsafe { self.step_bearing_avx2(config, motion, dt, (z, sensor, sd), rng) };
-        }
-        self.step_bearing_generic(config, motion, dt, (z, sensor, sd), rng)
-    }
-
-    /// [`ParticleCloud::step_bearing`] compiled with AVX2 (an `unsafe fn`: the caller
-    /// checks that the processor supports AVX2).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn step_bearing_avx2(
-        &mut self,
-        config: &PfConfig,
-        motion: &NearlyConstantVelocity,
-        dt: f64,
-        bearing: (f64, &Vector2<f64>, f64),
-        rng: &mut ParticleRng,
-    ) -> Result<(Innovation<1>, GaussianState)> {
-        self.step_bearing_generic(config, motion, dt, bearing, rng)
     }
 
     /// The portable body of [`ParticleCloud::step_bearing`].
@@ -417,59 +385,8 @@ impl ParticleCloud {
     #[inline(always)]
     pub(crate) fn moments(&self, context: &str) -> Result<GaussianState> {
         let (x0, y0, u0, v0) = (self.x[0], self.y[0], self.vx[0], self.vy[0]);
-        // Four interleaved partial sums per accumulator (particles i = 4j + l go to lane
-        // l), added in a fixed order at the end: the loop vectorises, and the result is
-        // the same on every machine.
-        let mut acc = [[0.0f64; 4]; 14];
-        let n4 = self.len() / 4 * 4;
-        let add = |acc: &mut [[f64; 4]; 14], l: usize, x: f64, y: f64, u: f64, v: f64, w: f64| {
-            let (a, b, c, d) = (x - x0, y - y0, u - u0, v - v0);
-            let (wa, wb, wc, wd) = (w * a, w * b, w * c, w * d);
-            let terms = [
-                wa,
-                wb,
-                wc,
-                wd,
-                wa * a,
-                wa * b,
-                wa * c,
-                wa * d,
-                wb * b,
-                wb * c,
-                wb * d,
-                wc * c,
-                wc * d,
-                wd * d,
-            ];
-            for (k, t) in terms.into_iter().enumerate() {
-                acc[k][l] += t;
-            }
-        };
-        let it = self.x[..n4]
-            .chunks_exact(4)
-            .zip(self.y[..n4].chunks_exact(4))
-            .zip(
-                self.vx[..n4]
-                    .chunks_exact(4)
-                    .zip(self.vy[..n4].chunks_exact(4)),
-            )
-            .zip(self.w[..n4].chunks_exact(4));
-        for (((x, y), (u, v)), w) in it {
-            for l in 0..4 {
-                add(&mut acc, l, x[l], y[l], u[l], v[l], w[l]);
-            }
-        }
-        for i in n4..self.len() {
-            add(
-                &mut acc,
-                i - n4,
-                self.x[i],
-                self.y[i],
-                self.vx[i],
-                self.vy[i],
-                self.w[i],
-            );
-        }
+        let cols = [&self.x[..], &self.y[..], &self.vx[..], &self.vy[..]];
+        let acc = super::simd::moment_sums(cols, &self.w, [x0, y0, u0, v0]);
         let s: [f64; 14] =
             std::array::from_fn(|k| (acc[k][0] + acc[k][1]) + (acc[k][2] + acc[k][3]));
         let m = [s[0], s[1], s[2], s[3]];

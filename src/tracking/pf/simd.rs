@@ -1,0 +1,170 @@
+//! The run-time choice of the particle filter's AVX2 builds: the whole step compiled a
+//! second time with AVX2 enabled ([`ParticleCloud::step_bearing`]), and the one loop that
+//! the compiler does not vectorise well by itself, the moment sums, written with AVX2
+//! intrinsics ([`moment_sums`]). Every path gives the same bits as the portable one: the
+//! operations are the same correctly rounded IEEE operations on the same lanes in the same
+//! order (no multiply is fused with an add, no sum reassociated), whatever the vector width
+//! (tested in `tests.rs`).
+
+use nalgebra::Vector2;
+
+use crate::error::Result;
+
+use super::super::filter::Innovation;
+use super::super::ncv::NearlyConstantVelocity;
+use super::super::state::GaussianState;
+use super::PfConfig;
+use super::cloud::ParticleCloud;
+use super::rng::ParticleRng;
+
+/// The sums behind the weighted moments, four interleaved partial sums each: with the
+/// offsets `d = (x - o_x, y - o_y, vx - o_vx, vy - o_vy)` of particle `i = 4j + l`, lane `l`
+/// of row `k` accumulates, in particle order, `w d_k` for `k < 4` and then `w d_a d_b` for
+/// the pairs `a <= b` in the order `(0,0), (0,1), (0,2), (0,3), (1,1), (1,2), (1,3), (2,2),
+/// (2,3), (3,3)` (each product formed as `(w d_a) d_b`). The caller adds the lanes.
+pub(crate) fn moment_sums(cols: [&[f64]; 4], w: &[f64], o: [f64; 4]) -> [[f64; 4]; 14] {
+    let n = w.len();
+    assert!(cols.iter().all(|c| c.len() == n));
+    let n4 = n / 4 * 4;
+    let mut acc = [[0.0f64; 4]; 14];
+    #[cfg(target_arch = "x86_64")]
+    let done = if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor supports AVX2 (checked just above); the columns have
+        // `n >= n4` elements (asserted above).
+        unsafe { moment_sums_avx2(cols, w, o, n4, &mut acc) };
+        n4
+    } else {
+        0
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let done = 0;
+    for i in done..n {
+        let d = [
+            cols[0][i] - o[0],
+            cols[1][i] - o[1],
+            cols[2][i] - o[2],
+            cols[3][i] - o[3],
+        ];
+        add_particle(&mut acc, i % 4, d, w[i]);
+    }
+    acc
+}
+
+/// Adds one particle's terms to lane `l` (see [`moment_sums`]).
+#[inline(always)]
+fn add_particle(acc: &mut [[f64; 4]; 14], l: usize, d: [f64; 4], w: f64) {
+    let wd = [w * d[0], w * d[1], w * d[2], w * d[3]];
+    for k in 0..4 {
+        acc[k][l] += wd[k];
+    }
+    let mut k = 4;
+    for a in 0..4 {
+        for b in a..4 {
+            acc[k][l] += wd[a] * d[b];
+            k += 1;
+        }
+    }
+}
+
+/// The first `n4` particles of [`moment_sums`] with AVX2 (one register per row: lane `l`
+/// of the register is lane `l` of the row).
+///
+/// # Safety
+/// The processor must support AVX2, and every column and `w` must have at least `n4`
+/// elements, `n4` a multiple of 4.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn moment_sums_avx2(
+    cols: [&[f64]; 4],
+    w: &[f64],
+    o: [f64; 4],
+    n4: usize,
+    out: &mut [[f64; 4]; 14],
+) {
+    use std::arch::x86_64::{
+        __m256d, _mm256_add_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_setzero_pd,
+        _mm256_storeu_pd, _mm256_sub_pd,
+    };
+    // SAFETY (the whole body): AVX2 is available (the caller's promise), and every load
+    // reads four elements at `j < n4 <= len`.
+    unsafe {
+        let ov: [__m256d; 4] = std::array::from_fn(|k| _mm256_set1_pd(o[k]));
+        let mut acc = [_mm256_setzero_pd(); 14];
+        let mut j = 0;
+        while j < n4 {
+            let wv = _mm256_loadu_pd(w.as_ptr().add(j));
+            let d: [__m256d; 4] = std::array::from_fn(|k| {
+                _mm256_sub_pd(_mm256_loadu_pd(cols[k].as_ptr().add(j)), ov[k])
+            });
+            let wd: [__m256d; 4] = std::array::from_fn(|k| _mm256_mul_pd(wv, d[k]));
+            for k in 0..4 {
+                acc[k] = _mm256_add_pd(acc[k], wd[k]);
+            }
+            let mut k = 4;
+            for a in 0..4 {
+                for b in a..4 {
+                    acc[k] = _mm256_add_pd(acc[k], _mm256_mul_pd(wd[a], d[b]));
+                    k += 1;
+                }
+            }
+            j += 4;
+        }
+        for (row, v) in out.iter_mut().zip(acc) {
+            _mm256_storeu_pd(row.as_mut_ptr(), v);
+        }
+    }
+}
+
+/// The portable [`moment_sums`], for the tests: the scalar loop over every particle.
+#[cfg(test)]
+pub(crate) fn moment_sums_portable(cols: [&[f64]; 4], w: &[f64], o: [f64; 4]) -> [[f64; 4]; 14] {
+    let mut acc = [[0.0f64; 4]; 14];
+    for i in 0..w.len() {
+        let d: [f64; 4] = std::array::from_fn(|k| cols[k][i] - o[k]);
+        add_particle(&mut acc, i % 4, d, w[i]);
+    }
+    acc
+}
+
+impl ParticleCloud {
+    /// One update of the filter with the bearing `z` taken at `sensor` (noise `sd`) after
+    /// `dt`: propagate, weight, normalise, summarise, and resample and regularise when due
+    /// (steps 1 to 5 of [`super::ParticleFilter`]). Returns the innovation and the summary.
+    ///
+    /// On x86-64 processors with AVX2 the same code is compiled a second time with AVX2
+    /// enabled (four doubles per register instead of two) and chosen at run time. The
+    /// results are the same bits either way: the loops use integer operations and
+    /// correctly rounded IEEE operations on separate lanes only (Rust never fuses a
+    /// multiply and an add, and no sum is reassociated), whatever the vector width
+    /// (tested).
+    pub(crate) fn step_bearing(
+        &mut self,
+        config: &PfConfig,
+        motion: &NearlyConstantVelocity,
+        dt: f64,
+        (z, sensor, sd): (f64, &Vector2<f64>, f64),
+        rng: &mut ParticleRng,
+    ) -> Result<(Innovation<1>, GaussianState)> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor supports AVX2 (checked just above).
+            return unsafe { self.step_bearing_avx2(config, motion, dt, (z, sensor, sd), rng) };
+        }
+        self.step_bearing_generic(config, motion, dt, (z, sensor, sd), rng)
+    }
+
+    /// [`ParticleCloud::step_bearing`] compiled with AVX2 (an `unsafe fn`: the caller
+    /// checks that the processor supports AVX2).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn step_bearing_avx2(
+        &mut self,
+        config: &PfConfig,
+        motion: &NearlyConstantVelocity,
+        dt: f64,
+        bearing: (f64, &Vector2<f64>, f64),
+        rng: &mut ParticleRng,
+    ) -> Result<(Innovation<1>, GaussianState)> {
+        self.step_bearing_generic(config, motion, dt, bearing, rng)
+    }
+}
