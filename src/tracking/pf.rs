@@ -141,14 +141,20 @@ impl PfConfig {
 /// Every random number comes from eight xoshiro256++ generators seeded from
 /// [`TrackContext::rng_for`] with the tracker's name (a ChaCha8 stream keyed by the study's
 /// seed, the run and the name): the filter is bit-identical on any thread, in any shard,
-/// whichever other trackers run. The normals are drawn eight at a time by a branch-free
-/// Box-Muller transform (its polynomials accurate to rounding), a loop the compiler
-/// vectorises like the others; the generator and the transform are described in
-/// `src/tracking/pf/rng.rs`. The particles
+/// whichever other trackers run. The normals are drawn sixteen at a time by a branch-free
+/// Box-Muller transform in single precision (each normal within `1e-6 (1 + |z|)` of the
+/// exact transform of its uniforms, `|z| <= 6.66`), a loop the compiler vectorises eight
+/// lanes wide; the generator and the transform are described in
+/// `src/tracking/pf/rng.rs`. Single precision is ample there: the normals only scale the
+/// process noise and the kernel move, whose errors of `1e-6` relative are four orders
+/// below the filter's own Monte Carlo error (`N^-1/2`, 1.6 % at 4096 particles); the
+/// particles, weights and moments stay in double precision. The particles
 /// are stored as a structure of arrays (`x`, `y`, `vx`, `vy`, log-weights: separate
 /// `Vec<f64>`s), and the normals a step needs are drawn into a buffer first, so that the
 /// propagation, weighting and kernel loops are plain loops over slices that the compiler
-/// vectorises; every buffer is allocated once per run. The exponential of the weights is a
+/// vectorises; the moment sums are written with AVX2 intrinsics where the processor has
+/// them (`src/tracking/pf/simd.rs`; the same bits as the portable loop); every buffer is
+/// allocated once per run. The exponential of the weights is a
 /// branch-free polynomial (`exp_neg`, relative error below 1e-15) and the bearing uses
 /// [`crate::fastmath::atan2`] (2 ulp of the C library's, far below the 1e-3 rad of any
 /// bearing noise).

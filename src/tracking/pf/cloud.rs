@@ -128,11 +128,17 @@ pub(crate) fn atan2_lane(y: f64, x: f64) -> f64 {
     let u = if ud > 0.0 { un / ud } else { 0.0 };
     let base = if big { FRAC_PI_6 } else { 0.0 };
     let u2 = u * u;
-    let mut p = 1.0 / 25.0;
-    for k in (0..12).rev() {
-        let c = 1.0 / (2 * k + 1) as f64;
-        p = if k % 2 == 0 { c } else { -c } + u2 * p;
-    }
+    // atan u = u (1 - u^2/3 + u^4/5 - ... + u^24/25): the polynomial in x = u^2 by
+    // Estrin's scheme (pairs, then pairs of pairs: a dependency chain of four
+    // multiply-adds instead of Horner's twelve, which bounded the loop by latency).
+    let c = |k: i32| if k % 2 == 0 { 1.0 } else { -1.0 } / (2 * k + 1) as f64;
+    let (x2, x4) = (u2 * u2, (u2 * u2) * (u2 * u2));
+    let x8 = x4 * x4;
+    let q: [f64; 6] = std::array::from_fn(|i| c(2 * i as i32) + c(2 * i as i32 + 1) * u2);
+    let r0 = q[0] + q[1] * x2;
+    let r1 = q[2] + q[3] * x2;
+    let r2 = q[4] + q[5] * x2;
+    let p = (r0 + r1 * x4) + (r2 + c(12) * x4) * x8;
     let mut a = base + u * p;
     a = if swap { FRAC_PI_2 - a } else { a };
     a = if x < 0.0 { PI - a } else { a };
@@ -499,7 +505,7 @@ impl ParticleCloud {
 /// `exp(x)` for `x <= 0`, branch-free (so that loops over it vectorise): `x` is clamped to
 /// `[-700, 0]` (weights below `e^-700` are zero for every purpose here), split as
 /// `x = k ln 2 + r` with `|r| <= ln 2 / 2` (two-part Cody-Waite constant), `e^r` by its
-/// Taylor polynomial through `r^13` (first omitted term below 2e-17), and `2^k` built in
+/// Taylor polynomial through `r^13` (first omitted term below 2e-17; Estrin's scheme), and `2^k` built in
 /// the exponent bits. Relative error below 1e-15 (tested against `f64::exp`).
 #[inline(always)]
 pub(crate) fn exp_neg(x: f64) -> f64 {
@@ -513,20 +519,32 @@ pub(crate) fn exp_neg(x: f64) -> f64 {
     // The low bits of t hold k (two's complement) exactly.
     let k = (t.to_bits() as i64).wrapping_sub(MAGIC.to_bits() as i64);
     let r = (x - kf * LN2_HI) - kf * LN2_LO;
-    let mut p = 1.0 / 6_227_020_800.0; // 1/13!
-    p = p * r + 1.0 / 479_001_600.0;
-    p = p * r + 1.0 / 39_916_800.0;
-    p = p * r + 1.0 / 3_628_800.0;
-    p = p * r + 1.0 / 362_880.0;
-    p = p * r + 1.0 / 40_320.0;
-    p = p * r + 1.0 / 5040.0;
-    p = p * r + 1.0 / 720.0;
-    p = p * r + 1.0 / 120.0;
-    p = p * r + 1.0 / 24.0;
-    p = p * r + 1.0 / 6.0;
-    p = p * r + 0.5;
-    p = p * r + 1.0;
-    p = p * r + 1.0;
+    // e^r = sum_k r^k / k! (k = 0..13) by Estrin's scheme: pairs, then pairs of pairs (a
+    // dependency chain of four multiply-adds instead of Horner's thirteen).
+    const C: [f64; 14] = [
+        1.0,
+        1.0,
+        0.5,
+        1.0 / 6.0,
+        1.0 / 24.0,
+        1.0 / 120.0,
+        1.0 / 720.0,
+        1.0 / 5040.0,
+        1.0 / 40_320.0,
+        1.0 / 362_880.0,
+        1.0 / 3_628_800.0,
+        1.0 / 39_916_800.0,
+        1.0 / 479_001_600.0,
+        1.0 / 6_227_020_800.0,
+    ];
+    let r2 = r * r;
+    let r4 = r2 * r2;
+    let r8 = r4 * r4;
+    let q: [f64; 7] = std::array::from_fn(|i| C[2 * i] + C[2 * i + 1] * r);
+    let s0 = q[0] + q[1] * r2;
+    let s1 = q[2] + q[3] * r2;
+    let s2 = q[4] + q[5] * r2;
+    let p = (s0 + s1 * r4) + (s2 + q[6] * r4) * r8;
     let scale = f64::from_bits(((k + 1023) as u64) << 52);
     p * scale
 }

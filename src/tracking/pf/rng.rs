@@ -42,10 +42,12 @@ pub(crate) const LANES: usize = 8;
 /// through the 9th power (`|s| <= 0.1716`: first omitted term below `2e-9` of the sum);
 /// `sin` and `cos` on `[0, pi/4]` by their Taylor series through the 9th and 10th powers
 /// (first omitted terms below `2e-9`). Each normal is within `1e-6 (1 + |z|)` of the exact
-/// transform of its two uniforms (tested against the double-precision transform), far below
-/// anything the filter resolves (its Monte Carlo error at `N` particles is of order
-/// `N^-1/2`, 1.6 % at 4096). The smallest `u` is `2^-32`, so `|z| <= 6.66` (the normal's
-/// tail beyond has probability `3e-11`). Every operation is a select, not a branch, so the
+/// transform of its two uniforms as single-precision numbers (tested against the
+/// double-precision transform), far below anything the filter resolves (its Monte Carlo
+/// error at `N` particles is of order `N^-1/2`, 1.6 % at 4096). The uniform `u` lies on
+/// the grid of `f32`: relative spacing `2^-24`, so the smallest positive radius is
+/// `sqrt(2^-23) = 3.5e-4` (a radius below that has probability `6e-8`), and the smallest
+/// `u` is `2^-32`, so `|z| <= 6.66` (the normal's tail beyond has probability `3e-11`). Every operation is a select, not a branch, so the
 /// loop vectorises (see [`ParticleRng::fill_normals_generic`]).
 #[derive(Debug, Clone)]
 pub(crate) struct ParticleRng {
@@ -302,7 +304,8 @@ mod tests {
     }
 
     /// Every normal within `1e-6 (1 + |z|)` of the double-precision Box-Muller transform of
-    /// the same two uniforms (the bound the documentation states), over 2^20 normals.
+    /// the same two single-precision uniforms (the bound the documentation states), over
+    /// 2^20 normals.
     #[test]
     fn normals_match_the_double_precision_transform() {
         let mut g = ParticleRng::from_rng(&mut rand_chacha::ChaCha8Rng::seed_from_u64(9));
@@ -316,7 +319,8 @@ mod tests {
         let (wa, wb) = w.split_at(m);
         let mut worst = 0.0f64;
         for i in 0..m {
-            let u = f64::from(wa[i] >> 1) / 2_147_483_648.0 + 1.0 / 4_294_967_296.0;
+            // The uniform as the transform takes it: rounded to single precision.
+            let u = ((wa[i] >> 1) as f32 * (1.0 / 2_147_483_648.0) + 1.0 / 4_294_967_296.0) as f64;
             let r = (-2.0 * u.ln()).sqrt();
             let b = wb[i];
             let mut phi = std::f64::consts::FRAC_PI_4 * f64::from(b >> 9) / 8_388_608.0;

@@ -50,6 +50,32 @@ fn atan2_lane_matches_std() {
     assert_eq!(atan2_lane(0.0, 0.0), 0.0);
 }
 
+/// The moment sums (AVX2 where the processor has it) give the same bits as the portable
+/// scalar loop, for a particle count that leaves a remainder.
+#[test]
+fn moment_sums_are_the_same_bits_as_the_portable_loop() {
+    let n = 1003;
+    let col = |a: f64, b: f64| -> Vec<f64> {
+        (0..n).map(|i| a * (i as f64 * b).sin() + 1e3 * a).collect()
+    };
+    let (x, y, u, v) = (
+        col(3.0, 0.37),
+        col(-2.0, 1.1),
+        col(0.5, 2.3),
+        col(0.1, 0.71),
+    );
+    let w: Vec<f64> = (0..n).map(|i| 1.0 + (i as f64 * 0.13).cos()).collect();
+    let o = [x[0], y[0], u[0], v[0]];
+    let cols = [&x[..], &y[..], &u[..], &v[..]];
+    let a = super::simd::moment_sums(cols, &w, o);
+    let b = super::simd::moment_sums_portable(cols, &w, o);
+    for (ra, rb) in a.iter().zip(&b) {
+        for (p, q) in ra.iter().zip(rb) {
+            assert_eq!(p.to_bits(), q.to_bits());
+        }
+    }
+}
+
 fn bearings() -> Vec<BearingMeasurement> {
     let sd = 0.02;
     let target = Vector2::new(3000.0, 4000.0);
