@@ -69,7 +69,7 @@ fn fraction(w: u64) -> f64 {
 pub(crate) fn ln_unit_f32(u: f32) -> f32 {
     // ln 2 = LN2_HI + LN2_LO: LN2_HI = 355/512 has 9 significant bits, so e LN2_HI is
     // exact for the exponents here (|e| <= 33).
-    const LN2_HI: f32 = 0.693_359_375;
+    const LN2_HI: f32 = 355.0 / 512.0;
     const LN2_LO: f32 = -2.121_944_4e-4;
     let bits = u.to_bits();
     let m = f32::from_bits((bits & 0x007f_ffff) | 0x3f80_0000);

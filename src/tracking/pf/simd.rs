@@ -58,9 +58,9 @@ fn add_particle(acc: &mut [[f64; 4]; 14], l: usize, d: [f64; 4], w: f64) {
         acc[k][l] += wd[k];
     }
     let mut k = 4;
-    for a in 0..4 {
-        for b in a..4 {
-            acc[k][l] += wd[a] * d[b];
+    for (a, &wa) in wd.iter().enumerate() {
+        for &db in &d[a..] {
+            acc[k][l] += wa * db;
             k += 1;
         }
     }
@@ -101,9 +101,9 @@ unsafe fn moment_sums_avx2(
                 acc[k] = _mm256_add_pd(acc[k], wd[k]);
             }
             let mut k = 4;
-            for a in 0..4 {
-                for b in a..4 {
-                    acc[k] = _mm256_add_pd(acc[k], _mm256_mul_pd(wd[a], d[b]));
+            for (a, &wa) in wd.iter().enumerate() {
+                for &db in &d[a..] {
+                    acc[k] = _mm256_add_pd(acc[k], _mm256_mul_pd(wa, db));
                     k += 1;
                 }
             }
