@@ -70,7 +70,6 @@ pub struct TrackArgs {
 pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
     let mut scenario = a.scenario.load()?;
     if let Some(c) = &a.cones {
-        let given = a.filter.is_some();
         let filter = a.filter.as_deref().unwrap_or("rpukf");
         let model = a.sensor.and_then(SensorArg::model);
         a.particles.apply("track", &mut scenario, [filter]);
@@ -79,7 +78,13 @@ pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
             run: a.run.unwrap_or(0),
         };
         return super::track_cones::run(
-            &scenario, c, filter, given, model, stream, &a.out, &a.large,
+            &scenario,
+            c,
+            a.filter.as_deref(),
+            model,
+            stream,
+            &a.out,
+            &a.large,
         );
     }
     let Some(bearings) = &a.bearings else {

@@ -14,15 +14,14 @@ use towed_tma::tracking::RunStream;
 use super::common::{CsvOutArg, LargeArg};
 
 /// Runs `track --cones`: the file's recorded columns where it has them, else `model` (a
-/// bearing `--sensor`; default cable) along the scenario's ship. Without `--filter` the
+/// bearing `--sensor`; default cable) along the scenario's ship. Without `--filter` (`None`) the
 /// two-hypothesis RP-UKF runs (the bearing default, `gsckf`, is only used when asked for),
 /// said on standard error. `stream` is `--seed`/`--run`'s (for `pf`). The cable integration
 /// over the file's times is checked against its limit first, as `track --bearings` does.
 pub fn run(
     sc: &Scenario,
     path: &Path,
-    filter: &str,
-    filter_given: bool,
+    filter: Option<&str>,
     model: Option<SensorModel>,
     stream: RunStream,
     out: &CsvOutArg,
@@ -35,7 +34,7 @@ pub fn run(
         SensorModel::Wake => ArrayPoseModel::Wake,
         SensorModel::Cable => ArrayPoseModel::Cable,
     };
-    let filter = if filter_given { filter } else { "rpukf" };
+    let filter = filter.unwrap_or("rpukf");
     let points = track_cones_with_stream(sc, &input, filter, model, stream)?;
     let poses = cone_poses(sc, &input, model)?;
     out.write(&track_cones_csv(&points, &poses))?;

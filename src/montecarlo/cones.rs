@@ -139,7 +139,7 @@ impl ConePair {
             .collect();
         let n = sq.len() as f64;
         let r = self.final_rmse_m();
-        if sq.len() < 2 || !(r > 0.0) {
+        if sq.len() < 2 || r.is_nan() || r <= 0.0 {
             return None;
         }
         let mse = sq.iter().sum::<f64>() / n;

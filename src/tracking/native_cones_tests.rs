@@ -69,13 +69,14 @@ fn cones(poses: &[SensorPose], seed: u64, noise_free: bool) -> Vec<ConeObservati
         .iter()
         .map(|p| {
             let x = target(p.t);
-            let beta = LineArrayModel::new(p, 1.0)
+            let beta = LineArrayModel::new(p, 0.0, 1.0)
                 .unwrap()
                 .cone_to(&Vector2::new(x[0], x[1]));
             let n: f64 = StandardNormal.sample(&mut rng);
             ConeObservation {
                 t_s: p.t,
                 pose: *p,
+                target_depth_m: 0.0,
                 cone: Some(if noise_free {
                     beta
                 } else {

@@ -116,17 +116,8 @@ pub fn run_gsckf_cones(
     for (k, o) in obs.iter().enumerate().skip(1) {
         let dt = time_step(t, o.t_s).map_err(|e| fail(k, o.t_s, e))?;
         let pose = frame.pose(&o.pose);
-        let innovation = step_sides(
-            gs,
-            motion,
-            noise,
-            &mut sides,
-            dt,
-            o.cone,
-            o.target_depth_m,
-            &pose,
-        )
-        .map_err(|e| fail(k, o.t_s, e))?;
+        let innovation = step_sides(gs, motion, noise, &mut sides, dt, o, &pose)
+            .map_err(|e| fail(k, o.t_s, e))?;
         t = o.t_s;
         out.push(point(&frame, t, &sides, innovation).map_err(|e| fail(k, o.t_s, e))?);
     }
@@ -161,10 +152,10 @@ fn step_sides(
     noise: &ConeNoise,
     sides: &mut [SideMixture; 2],
     dt: f64,
-    cone: Option<f64>,
-    target_depth_m: f64,
+    o: &ConeObservation,
     pose: &SensorPose,
 ) -> crate::Result<Option<Innovation<1>>> {
+    let (cone, target_depth_m) = (o.cone, o.target_depth_m);
     let cfg = gs.config();
     let poses = [*pose, mirror_pose(pose)];
     let Some(z) = cone else {

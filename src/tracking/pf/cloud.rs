@@ -24,8 +24,9 @@ pub(crate) struct ParticleCloud {
     pub(crate) logw: Vec<f64>,
     /// Normalised weights (after [`ParticleCloud::normalise`]).
     pub(crate) w: Vec<f64>,
-    /// Standard normals for one step (4 per particle).
-    noise: Vec<f64>,
+    /// Standard normals for one step (4 per particle; single precision, see
+    /// [`ParticleRng`]).
+    noise: Vec<f32>,
     /// Scratch: residuals, and the copies made by resampling.
     scratch: [Vec<f64>; 4],
     /// Scratch for resampling: `marks[k]` counts the particles whose copies end at `k`.
@@ -40,7 +41,7 @@ pub(crate) struct ParticleCloud {
 /// Fills `buf` with standard normals from `rng` (the vectorised Box-Muller transform of
 /// [`ParticleRng`]).
 #[inline(always)]
-fn fill_normals(buf: &mut [f64], rng: &mut ParticleRng) {
+fn fill_normals(buf: &mut [f32], rng: &mut ParticleRng) {
     rng.fill_normals_generic(buf);
 }
 
@@ -127,11 +128,17 @@ pub(crate) fn atan2_lane(y: f64, x: f64) -> f64 {
     let u = if ud > 0.0 { un / ud } else { 0.0 };
     let base = if big { FRAC_PI_6 } else { 0.0 };
     let u2 = u * u;
-    let mut p = 1.0 / 25.0;
-    for k in (0..12).rev() {
-        let c = 1.0 / (2 * k + 1) as f64;
-        p = if k % 2 == 0 { c } else { -c } + u2 * p;
-    }
+    // atan u = u (1 - u^2/3 + u^4/5 - ... + u^24/25): the polynomial in x = u^2 by
+    // Estrin's scheme (pairs, then pairs of pairs: a dependency chain of four
+    // multiply-adds instead of Horner's twelve, which bounded the loop by latency).
+    let c = |k: i32| if k % 2 == 0 { 1.0 } else { -1.0 } / (2 * k + 1) as f64;
+    let (x2, x4) = (u2 * u2, (u2 * u2) * (u2 * u2));
+    let x8 = x4 * x4;
+    let q: [f64; 6] = std::array::from_fn(|i| c(2 * i as i32) + c(2 * i as i32 + 1) * u2);
+    let r0 = q[0] + q[1] * x2;
+    let r1 = q[2] + q[3] * x2;
+    let r2 = q[4] + q[5] * x2;
+    let p = (r0 + r1 * x4) + (r2 + c(12) * x4) * x8;
     let mut a = base + u * p;
     a = if swap { FRAC_PI_2 - a } else { a };
     a = if x < 0.0 { PI - a } else { a };
@@ -161,7 +168,12 @@ impl ParticleCloud {
             vy: filled(n, 0.0)?,
             logw: filled(n, -(n as f64).ln())?,
             w: filled(n, 1.0 / n as f64)?,
-            noise: filled(n.saturating_mul(4), 0.0)?,
+            noise: {
+                let len = n.saturating_mul(4);
+                let mut b = crate::limits::try_vec(len, "particle filter: particles")?;
+                b.resize(len, 0.0f32);
+                b
+            },
             scratch: [
                 filled(n, 0.0)?,
                 filled(n, 0.0)?,
@@ -209,7 +221,8 @@ impl ParticleCloud {
             .zip(self.y.iter_mut())
             .zip(self.vx.iter_mut().zip(self.vy.iter_mut()))
             .zip(e0.iter().zip(e1).zip(e2.iter().zip(&e3[..n])));
-        for (((x, y), (vx, vy)), ((a, b), (c, d))) in it {
+        for (((x, y), (vx, vy)), ((&a, &b), (&c, &d))) in it {
+            let (a, b, c, d) = (f64::from(a), f64::from(b), f64::from(c), f64::from(d));
             *x += l00 * a;
             *y += l10 * a + l11 * b;
             *vx += l20 * a + l21 * b + l22 * c;
@@ -259,11 +272,13 @@ impl ParticleCloud {
         let (e0, rest) = self.noise.split_at(n);
         let (e1, rest) = rest.split_at(n);
         let (e2, e3) = rest.split_at(n);
-        for (((p, v), a), b) in self.x.iter_mut().zip(self.vx.iter_mut()).zip(e0).zip(e1) {
+        for (((p, v), &a), &b) in self.x.iter_mut().zip(self.vx.iter_mut()).zip(e0).zip(e1) {
+            let (a, b) = (f64::from(a), f64::from(b));
             *p += dt * *v + l11 * a;
             *v += l21 * a + l22 * b;
         }
-        for (((p, v), a), b) in self.y.iter_mut().zip(self.vy.iter_mut()).zip(e2).zip(e3) {
+        for (((p, v), &a), &b) in self.y.iter_mut().zip(self.vy.iter_mut()).zip(e2).zip(e3) {
+            let (a, b) = (f64::from(a), f64::from(b));
             *p += dt * *v + l11 * a;
             *v += l21 * a + l22 * b;
         }
@@ -312,47 +327,6 @@ impl ParticleCloud {
             cov: nalgebra::Matrix1::new(s),
             nis,
         })
-    }
-
-    /// One update of the filter with the bearing `z` taken at `sensor` (noise `sd`) after
-    /// `dt`: propagate, weight, normalise, summarise, and resample and regularise when due
-    /// (steps 1 to 5 of [`super::ParticleFilter`]). Returns the innovation and the summary.
-    ///
-    /// On x86-64 processors with AVX2 the same code is compiled a second time with AVX2
-    /// enabled (four doubles per register instead of two) and chosen at run time. The
-    /// results are the same bits either way: the loops use integer operations and
-    /// correctly rounded IEEE operations on separate lanes only (Rust never fuses a
-    /// multiply and an add, and no sum is reassociated), whatever the vector width
-    /// (tested).
-    pub(crate) fn step_bearing(
-        &mut self,
-        config: &PfConfig,
-        motion: &NearlyConstantVelocity,
-        dt: f64,
-        (z, sensor, sd): (f64, &Vector2<f64>, f64),
-        rng: &mut ParticleRng,
-    ) -> Result<(Innovation<1>, GaussianState)> {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the processor supports AVX2 (checked just above).
-            return unsafe { self.step_bearing_avx2(config, motion, dt, (z, sensor, sd), rng) };
-        }
-        self.step_bearing_generic(config, motion, dt, (z, sensor, sd), rng)
-    }
-
-    /// [`ParticleCloud::step_bearing`] compiled with AVX2 (an `unsafe fn`: the caller
-    /// checks that the processor supports AVX2).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn step_bearing_avx2(
-        &mut self,
-        config: &PfConfig,
-        motion: &NearlyConstantVelocity,
-        dt: f64,
-        bearing: (f64, &Vector2<f64>, f64),
-        rng: &mut ParticleRng,
-    ) -> Result<(Innovation<1>, GaussianState)> {
-        self.step_bearing_generic(config, motion, dt, bearing, rng)
     }
 
     /// The portable body of [`ParticleCloud::step_bearing`].
@@ -417,59 +391,8 @@ impl ParticleCloud {
     #[inline(always)]
     pub(crate) fn moments(&self, context: &str) -> Result<GaussianState> {
         let (x0, y0, u0, v0) = (self.x[0], self.y[0], self.vx[0], self.vy[0]);
-        // Four interleaved partial sums per accumulator (particles i = 4j + l go to lane
-        // l), added in a fixed order at the end: the loop vectorises, and the result is
-        // the same on every machine.
-        let mut acc = [[0.0f64; 4]; 14];
-        let n4 = self.len() / 4 * 4;
-        let add = |acc: &mut [[f64; 4]; 14], l: usize, x: f64, y: f64, u: f64, v: f64, w: f64| {
-            let (a, b, c, d) = (x - x0, y - y0, u - u0, v - v0);
-            let (wa, wb, wc, wd) = (w * a, w * b, w * c, w * d);
-            let terms = [
-                wa,
-                wb,
-                wc,
-                wd,
-                wa * a,
-                wa * b,
-                wa * c,
-                wa * d,
-                wb * b,
-                wb * c,
-                wb * d,
-                wc * c,
-                wc * d,
-                wd * d,
-            ];
-            for (k, t) in terms.into_iter().enumerate() {
-                acc[k][l] += t;
-            }
-        };
-        let it = self.x[..n4]
-            .chunks_exact(4)
-            .zip(self.y[..n4].chunks_exact(4))
-            .zip(
-                self.vx[..n4]
-                    .chunks_exact(4)
-                    .zip(self.vy[..n4].chunks_exact(4)),
-            )
-            .zip(self.w[..n4].chunks_exact(4));
-        for (((x, y), (u, v)), w) in it {
-            for l in 0..4 {
-                add(&mut acc, l, x[l], y[l], u[l], v[l], w[l]);
-            }
-        }
-        for i in n4..self.len() {
-            add(
-                &mut acc,
-                i - n4,
-                self.x[i],
-                self.y[i],
-                self.vx[i],
-                self.vy[i],
-                self.w[i],
-            );
-        }
+        let cols = [&self.x[..], &self.y[..], &self.vx[..], &self.vy[..]];
+        let acc = super::simd::moment_sums(cols, &self.w, [x0, y0, u0, v0]);
         let s: [f64; 14] =
             std::array::from_fn(|k| (acc[k][0] + acc[k][1]) + (acc[k][2] + acc[k][3]));
         let m = [s[0], s[1], s[2], s[3]];
@@ -582,7 +505,7 @@ impl ParticleCloud {
 /// `exp(x)` for `x <= 0`, branch-free (so that loops over it vectorise): `x` is clamped to
 /// `[-700, 0]` (weights below `e^-700` are zero for every purpose here), split as
 /// `x = k ln 2 + r` with `|r| <= ln 2 / 2` (two-part Cody-Waite constant), `e^r` by its
-/// Taylor polynomial through `r^13` (first omitted term below 2e-17), and `2^k` built in
+/// Taylor polynomial through `r^13` (first omitted term below 2e-17; Estrin's scheme), and `2^k` built in
 /// the exponent bits. Relative error below 1e-15 (tested against `f64::exp`).
 #[inline(always)]
 pub(crate) fn exp_neg(x: f64) -> f64 {
@@ -596,20 +519,32 @@ pub(crate) fn exp_neg(x: f64) -> f64 {
     // The low bits of t hold k (two's complement) exactly.
     let k = (t.to_bits() as i64).wrapping_sub(MAGIC.to_bits() as i64);
     let r = (x - kf * LN2_HI) - kf * LN2_LO;
-    let mut p = 1.0 / 6_227_020_800.0; // 1/13!
-    p = p * r + 1.0 / 479_001_600.0;
-    p = p * r + 1.0 / 39_916_800.0;
-    p = p * r + 1.0 / 3_628_800.0;
-    p = p * r + 1.0 / 362_880.0;
-    p = p * r + 1.0 / 40_320.0;
-    p = p * r + 1.0 / 5040.0;
-    p = p * r + 1.0 / 720.0;
-    p = p * r + 1.0 / 120.0;
-    p = p * r + 1.0 / 24.0;
-    p = p * r + 1.0 / 6.0;
-    p = p * r + 0.5;
-    p = p * r + 1.0;
-    p = p * r + 1.0;
+    // e^r = sum_k r^k / k! (k = 0..13) by Estrin's scheme: pairs, then pairs of pairs (a
+    // dependency chain of four multiply-adds instead of Horner's thirteen).
+    const C: [f64; 14] = [
+        1.0,
+        1.0,
+        0.5,
+        1.0 / 6.0,
+        1.0 / 24.0,
+        1.0 / 120.0,
+        1.0 / 720.0,
+        1.0 / 5040.0,
+        1.0 / 40_320.0,
+        1.0 / 362_880.0,
+        1.0 / 3_628_800.0,
+        1.0 / 39_916_800.0,
+        1.0 / 479_001_600.0,
+        1.0 / 6_227_020_800.0,
+    ];
+    let r2 = r * r;
+    let r4 = r2 * r2;
+    let r8 = r4 * r4;
+    let q: [f64; 7] = std::array::from_fn(|i| C[2 * i] + C[2 * i + 1] * r);
+    let s0 = q[0] + q[1] * r2;
+    let s1 = q[2] + q[3] * r2;
+    let s2 = q[4] + q[5] * r2;
+    let p = (s0 + s1 * r4) + (s2 + q[6] * r4) * r8;
     let scale = f64::from_bits(((k + 1023) as u64) << 52);
     p * scale
 }

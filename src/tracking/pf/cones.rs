@@ -89,7 +89,7 @@ struct ConeCloud {
     starboard: Vec<bool>,
     scratch: [Vec<f64>; 4],
     labels: Vec<bool>,
-    normals: Vec<f64>,
+    normals: Vec<f32>,
     residual: Vec<f64>,
 }
 
@@ -159,7 +159,7 @@ pub fn run_pf_cones<R: Rng + ?Sized>(
         let dt = time_step(t, o.t_s).map_err(|e| fail(k, o.t_s, e))?;
         let pose = frame.pose(&o.pose);
         let inn = cc
-            .step(motion, noise, dt, o.cone, o.target_depth_m, &pose, &mut rng)
+            .step(motion, noise, dt, o, &pose, &mut rng)
             .map_err(|e| fail(k, o.t_s, e))?;
         t = o.t_s;
         out.push(
@@ -180,11 +180,11 @@ impl ConeCloud {
         motion: &NearlyConstantVelocity,
         noise: &ConeNoise,
         dt: f64,
-        cone: Option<f64>,
-        target_depth_m: f64,
+        o: &ConeObservation,
         pose: &SensorPose,
         rng: &mut ParticleRng,
     ) -> crate::Result<Option<Innovation<1>>> {
+        let (cone, target_depth_m) = (o.cone, o.target_depth_m);
         self.cloud.propagate(motion, dt, rng);
         let Some(z) = cone else {
             return Ok(None);
@@ -310,7 +310,12 @@ impl ConeCloud {
                 c.vx[i] = a_shrink * c.vx[i] + (1.0 - a_shrink) * m[2];
                 c.vy[i] = a_shrink * c.vy[i] + (1.0 - a_shrink) * m[3];
             }
-            let (a, b, cc, d) = (e0[i], e1[i], e2[i], e3[i]);
+            let (a, b, cc, d) = (
+                f64::from(e0[i]),
+                f64::from(e1[i]),
+                f64::from(e2[i]),
+                f64::from(e3[i]),
+            );
             c.x[i] += l[(0, 0)] * a;
             c.y[i] += l[(1, 0)] * a + l[(1, 1)] * b;
             c.vx[i] += l[(2, 0)] * a + l[(2, 1)] * b + l[(2, 2)] * cc;
