@@ -78,7 +78,8 @@ pub fn finish_study(command: &str, out: &Path, report: &StudyReport) -> anyhow::
 const DEFAULT_FILTERS: &str = "ekf,ukf,gsckf";
 
 /// `mc` on a line-array scenario: the two-hypothesis trackers on conical angles
-/// (`montecarlo::cones`), its table on standard output, `line_array_summary.csv` and
+/// (`montecarlo::cones`), its table on standard output, `summary.csv` (the bearing
+/// study's columns, then the resolution columns), `line_array_summary.csv` and
 /// `line_array_p_true.csv` in `--out`.
 fn run_line_array(a: &McArgs, sc: &towed_tma::scenario::Scenario) -> anyhow::Result<()> {
     use towed_tma::engagement::line_array::CONE_FILTERS;
