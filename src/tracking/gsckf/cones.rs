@@ -36,7 +36,7 @@ use crate::sensor::SensorPose;
 
 use super::super::ambiguity::{AxisFrame, ConeObservation, SidePoint, mirror_state};
 use super::super::bank::{InitialWeights, initial_mixture, prune};
-use super::super::bearing::BearingModel;
+use super::super::bearing::{BearingMeasurement, BearingModel};
 use super::super::filter::{Filter, Innovation};
 use super::super::init::BearingPrior;
 use super::super::line_array::{ConeNoise, LineArrayModel};
@@ -88,15 +88,13 @@ pub fn run_gsckf_cones(
 ) -> std::result::Result<(), FilterFailure> {
     out.clear();
     let fail = |step: usize, t_s: f64, error: Error| FilterFailure { step, t_s, error };
-    let (first, beta1) = first_cone(obs).map_err(|e| fail(0, f64::NAN, e))?;
-    let frame = AxisFrame::of(&first.pose);
-    let prior = BearingPrior {
-        bearing_sd_rad: noise.sd_at(beta1),
-        ..*prior
-    };
-    let first_bearing = BearingModel::new(Vector2::zeros(), prior.bearing_sd_rad)
-        .map_err(|e| fail(0, first.t_s, e))?
-        .measurement(first.t_s, beta1);
+    let ConeStart {
+        first,
+        frame,
+        prior,
+        first_bearing,
+        ..
+    } = ConeStart::of(obs, prior, noise)?;
     let cfg = gs.config();
     let (states, log_w) = initial_mixture(
         &prior,
@@ -141,6 +139,47 @@ pub(crate) fn first_cone(obs: &[ConeObservation]) -> crate::Result<(&ConeObserva
         ));
     };
     Ok((first, beta1))
+}
+
+/// How a line-array run over `obs` starts: the first observation, its cone `beta_1`, the
+/// axis frame of its pose, the prior with the bearing sd of the cone noise at `beta_1`, and
+/// the first cone as a bearing `beta_1` from the frame's origin (the port side's; the
+/// starboard side starts as its exact mirror). Errors as [`FilterFailure`]s at step 0.
+pub(crate) struct ConeStart<'a> {
+    pub(crate) first: &'a ConeObservation,
+    pub(crate) beta1: f64,
+    pub(crate) frame: AxisFrame,
+    pub(crate) prior: BearingPrior,
+    pub(crate) first_bearing: BearingMeasurement,
+}
+
+impl<'a> ConeStart<'a> {
+    pub(crate) fn of(
+        obs: &'a [ConeObservation],
+        prior: &BearingPrior,
+        noise: &ConeNoise,
+    ) -> std::result::Result<Self, FilterFailure> {
+        let fail = |t_s: f64, error: Error| FilterFailure {
+            step: 0,
+            t_s,
+            error,
+        };
+        let (first, beta1) = first_cone(obs).map_err(|e| fail(f64::NAN, e))?;
+        let prior = BearingPrior {
+            bearing_sd_rad: noise.sd_at(beta1),
+            ..*prior
+        };
+        let first_bearing = BearingModel::new(Vector2::zeros(), prior.bearing_sd_rad)
+            .map_err(|e| fail(first.t_s, e))?
+            .measurement(first.t_s, beta1);
+        Ok(ConeStart {
+            first,
+            beta1,
+            frame: AxisFrame::of(&first.pose),
+            prior,
+            first_bearing,
+        })
+    }
 }
 
 /// One step of both sides (in the frame): the components' updates, the normalisation over

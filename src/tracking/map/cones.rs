@@ -29,15 +29,12 @@
 //! re-linearises every cone at the current, better solution. Its cost is nil: the forward
 //! pass is run at the solution anyway for the covariance.
 
-use nalgebra::Vector2;
-
 use crate::error::Error;
 use crate::sensor::SensorPose;
 
 use super::super::ambiguity::{AxisFrame, ConeObservation, SidePoint, mirror_state};
-use super::super::bearing::BearingModel;
 use super::super::filter::Innovation;
-use super::super::gsckf::cones::{first_cone, mirror_pose};
+use super::super::gsckf::cones::{ConeStart, mirror_pose};
 use super::super::init::BearingPrior;
 use super::super::line_array::{ConeNoise, LineArrayModel};
 use super::super::ncv::NearlyConstantVelocity;
@@ -68,15 +65,13 @@ pub fn run_map_cones(
     out.clear();
     let fail = |step: usize, t_s: f64, error: Error| FilterFailure { step, t_s, error };
     config.validate().map_err(|e| fail(0, f64::NAN, e))?;
-    let (first, beta1) = first_cone(obs).map_err(|e| fail(0, f64::NAN, e))?;
-    let frame = AxisFrame::of(&first.pose);
-    let prior = BearingPrior {
-        bearing_sd_rad: noise.sd_at(beta1),
-        ..*prior
-    };
-    let first_bearing = BearingModel::new(Vector2::zeros(), prior.bearing_sd_rad)
-        .map_err(|e| fail(0, first.t_s, e))?
-        .measurement(first.t_s, beta1);
+    let ConeStart {
+        first,
+        frame,
+        prior,
+        first_bearing,
+        ..
+    } = ConeStart::of(obs, prior, noise)?;
     let mut sides = Vec::with_capacity(2);
     for _ in 0..2 {
         let run = MapRun::new(config, &prior, motion, &first_bearing)

@@ -108,8 +108,13 @@ pub fn run_pf_cones<R: Rng + ?Sized>(
 ) -> std::result::Result<(), FilterFailure> {
     out.clear();
     let fail = |step: usize, t_s: f64, error: Error| FilterFailure { step, t_s, error };
-    let (first, beta1) =
-        crate::tracking::gsckf::cones::first_cone(obs).map_err(|e| fail(0, f64::NAN, e))?;
+    let crate::tracking::gsckf::cones::ConeStart {
+        first,
+        beta1,
+        frame,
+        prior,
+        ..
+    } = crate::tracking::gsckf::cones::ConeStart::of(obs, prior, noise)?;
     let config = *pf.config();
     let n = config.particles;
     if n % 2 != 0 {
@@ -123,11 +128,6 @@ pub fn run_pf_cones<R: Rng + ?Sized>(
             ),
         ));
     }
-    let frame = AxisFrame::of(&first.pose);
-    let prior = BearingPrior {
-        bearing_sd_rad: noise.sd_at(beta1),
-        ..*prior
-    };
     let port0 = prior
         .initiate(beta1, &Vector2::zeros())
         .map_err(|e| fail(0, first.t_s, e))?;
