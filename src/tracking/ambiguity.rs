@@ -520,4 +520,4 @@ fn point(frame: &AxisFrame, t_s: f64, hyp: &[Hypothesis; 2]) -> SidePoint {
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

@@ -6,86 +6,17 @@ use std::f64::consts::PI;
 
 use nalgebra::Vector2;
 use rand::SeedableRng;
-use rand_distr::{Distribution, StandardNormal};
 
+use super::ambiguity::tests::{SD, cones, law, motion, ship_poses, target};
 use super::ambiguity::{ConeObservation, SidePoint, run_two_sided};
 use super::gsckf::run_gsckf_cones;
 use super::pf::cones::folded_log_likelihood;
 use super::{
-    BearingPrior, ConeNoise, Ekf, GsCkf, GsCkfConfig, LineArrayModel, MapConfig,
-    NearlyConstantVelocity, ParticleFilter, PfConfig, Side, StateVector, run_map_cones,
-    run_pf_cones,
+    BearingPrior, Ekf, GsCkf, GsCkfConfig, MapConfig, ParticleFilter, PfConfig, Side,
+    run_map_cones, run_pf_cones,
 };
 use crate::sensor::SensorPose;
 use crate::units;
-
-const SD: f64 = 1.5 * PI / 180.0;
-
-fn law() -> ConeNoise {
-    ConeNoise::Cosine {
-        sd_u: SD,
-        cap_rad: 10.0 * PI / 180.0,
-    }
-}
-
-fn motion() -> NearlyConstantVelocity {
-    NearlyConstantVelocity::new(9e-6).unwrap()
-}
-
-/// The hull line array of `ambiguity`'s tests: the paper's ship track sampled every
-/// minute for 30 minutes, turning 140 -> 20 deg from 12 to 16 min when `turn`.
-fn ship_poses(turn: bool) -> Vec<SensorPose> {
-    let v = units::knots_to_mps(5.0);
-    let mut pos = Vector2::zeros();
-    let mut out = Vec::new();
-    let mut course: f64 = 140.0;
-    for s in 0..=(29 * 60) {
-        let t = s as f64;
-        if s % 60 == 0 {
-            out.push(SensorPose {
-                t,
-                position: pos,
-                heading: units::nautical_deg_to_math_rad(course),
-                depth: 0.0,
-                pitch: 0.0,
-            });
-        }
-        if turn && (720.0..960.0).contains(&t) {
-            course -= 0.5;
-        }
-        pos += units::unit(units::nautical_deg_to_math_rad(course)) * v;
-    }
-    out
-}
-
-fn target(t: f64) -> StateVector {
-    let v = units::velocity_from_nautical(units::knots_to_mps(4.0), 220.0);
-    StateVector::new(4928.6 + v.x * t, 842.0 + v.y * t, v.x, v.y)
-}
-
-fn cones(poses: &[SensorPose], seed: u64, noise_free: bool) -> Vec<ConeObservation> {
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    poses
-        .iter()
-        .map(|p| {
-            let x = target(p.t);
-            let beta = LineArrayModel::new(p, 0.0, 1.0)
-                .unwrap()
-                .cone_to(&Vector2::new(x[0], x[1]));
-            let n: f64 = StandardNormal.sample(&mut rng);
-            ConeObservation {
-                t_s: p.t,
-                pose: *p,
-                target_depth_m: 0.0,
-                cone: Some(if noise_free {
-                    beta
-                } else {
-                    law().noisy(beta, n)
-                }),
-            }
-        })
-        .collect()
-}
 
 fn prior() -> BearingPrior {
     BearingPrior::literature(5000.0, units::knots_to_mps(4.0), SD)

@@ -4,23 +4,23 @@ use rand::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 use std::f64::consts::PI;
 
-const SD: f64 = 1.5 * PI / 180.0;
+pub(crate) const SD: f64 = 1.5 * PI / 180.0;
 
-fn law() -> ConeNoise {
+pub(crate) fn law() -> ConeNoise {
     ConeNoise::Cosine {
         sd_u: SD,
         cap_rad: 10.0 * PI / 180.0,
     }
 }
 
-fn motion() -> NearlyConstantVelocity {
+pub(crate) fn motion() -> NearlyConstantVelocity {
     NearlyConstantVelocity::new(9e-6).unwrap()
 }
 
 /// A hull line array (heading = course) on the paper's ship track, 30 samples a minute
 /// apart: course 140 deg (nautical) until 12 min, a 30 deg/min port turn to 20 deg, then
 /// straight; `turn = false` keeps it on 140 deg. Poses integrated at 1 s.
-fn ship_poses(turn: bool) -> Vec<SensorPose> {
+pub(crate) fn ship_poses(turn: bool) -> Vec<SensorPose> {
     let v = units::knots_to_mps(5.0);
     let mut pos = Vector2::zeros();
     let mut out = Vec::new();
@@ -45,12 +45,12 @@ fn ship_poses(turn: bool) -> Vec<SensorPose> {
 }
 
 /// The paper's target from t = 0, constant velocity.
-fn target(t: f64) -> StateVector {
+pub(crate) fn target(t: f64) -> StateVector {
     let v = units::velocity_from_nautical(units::knots_to_mps(4.0), 220.0);
     StateVector::new(4928.6 + v.x * t, 842.0 + v.y * t, v.x, v.y)
 }
 
-fn cones(poses: &[SensorPose], seed: u64, noise_free: bool) -> Vec<ConeObservation> {
+pub(crate) fn cones(poses: &[SensorPose], seed: u64, noise_free: bool) -> Vec<ConeObservation> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     poses
         .iter()
