@@ -122,6 +122,21 @@ fn the_bearing_model_is_the_special_case() {
     }
 }
 
+/// The model's Jacobian at `x` against central differences of step `h`, within the
+/// rounding of the differences plus their truncation error `h^2 / r^3` (`r` the range).
+fn assert_jacobian_matches(m: &LineArrayModel, x: &StateVector, r: f64, h: f64, what: &str) {
+    let jac = m.jacobian(x);
+    for i in 0..4 {
+        let mut xp = *x;
+        let mut xm = *x;
+        xp[i] += h;
+        xm[i] -= h;
+        let fd = (m.predict(&xp)[0] - m.predict(&xm)[0]) / (2.0 * h);
+        let tol = 4.0 * f64::EPSILON * PI / h + h * h / r.powi(3);
+        assert!((fd - jac[i]).abs() < tol, "{what}i {i}: {fd} vs {}", jac[i]);
+    }
+}
+
 /// The Jacobian against central differences (step h = 1e-3 m: truncation ~h^2 / r^3,
 /// rounding ~2 eps pi / h = 1.4e-12 rad/m, bounded by 4 eps pi / h + h^2 / r^3), away from
 /// the axis; on it, finite (zero across: the kink) and no NaN, with one-sided differences
@@ -136,17 +151,7 @@ fn jacobian_matches_finite_differences_and_is_finite_at_endfire() {
         if beta.min(PI - beta) < 1e-3 {
             continue;
         }
-        let jac = m.jacobian(&x);
-        let r = (t - p.position).norm();
-        for i in 0..4 {
-            let mut xp = x;
-            let mut xm = x;
-            xp[i] += h;
-            xm[i] -= h;
-            let fd = (m.predict(&xp)[0] - m.predict(&xm)[0]) / (2.0 * h);
-            let tol = 4.0 * f64::EPSILON * PI / h + h * h / r.powi(3);
-            assert!((fd - jac[i]).abs() < tol, "i {i}: {fd} vs {}", jac[i]);
-        }
+        assert_jacobian_matches(&m, &x, (t - p.position).norm(), h, "");
     }
     // Exactly on the axis, ahead and astern.
     let p = pose(10.0, 20.0, 0.0);
@@ -368,17 +373,7 @@ fn jacobian_with_pitch_and_depth_matches_finite_differences() {
         if beta.min(PI - beta) < 1e-3 {
             continue;
         }
-        let jac = m.jacobian(&x);
-        let r = (t - p.position).norm();
-        for i in 0..4 {
-            let mut xp = x;
-            let mut xm = x;
-            xp[i] += h;
-            xm[i] -= h;
-            let fd = (m.predict(&xp)[0] - m.predict(&xm)[0]) / (2.0 * h);
-            let tol = 4.0 * f64::EPSILON * PI / h + h * h / r.powi(3);
-            assert!((fd - jac[i]).abs() < tol, "{k} i {i}: {fd} vs {}", jac[i]);
-        }
+        assert_jacobian_matches(&m, &x, (t - p.position).norm(), h, &format!("{k} "));
     }
 }
 
