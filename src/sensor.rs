@@ -60,11 +60,22 @@ pub struct SensorPose {
 
 impl SensorPose {
     /// The array's axis in 3-D, unit, from tail to head (x east, y north, z down).
+    ///
+    /// A zero angle skips its `sin_cos` (`sin(+-0) = +-0` and `cos(+-0) = 1` exactly, so the
+    /// bits are the same): the pitch is zero for every planar sensor, and so is the heading
+    /// of a straight tow in a line-array tracker's axis frame.
+    #[inline]
     pub fn axis(&self) -> nalgebra::Vector3<f64> {
-        let (sp, cp) = self.pitch.sin_cos();
-        let (sh, ch) = self.heading.sin_cos();
+        let (sp, cp) = sin_cos_exact_zero(self.pitch);
+        let (sh, ch) = sin_cos_exact_zero(self.heading);
         nalgebra::Vector3::new(cp * ch, cp * sh, -sp)
     }
+}
+
+/// `x.sin_cos()`, with `(x, 1)` returned without a call for `x = +-0` (the same bits).
+#[inline]
+fn sin_cos_exact_zero(x: f64) -> (f64, f64) {
+    if x == 0.0 { (x, 1.0) } else { x.sin_cos() }
 }
 
 /// A sensor-position model a tracker can be told to use.
@@ -340,6 +351,21 @@ pub fn cross_3d(a: &Vector3<f64>, d: &Vector3<f64>) -> Vector3<f64> {
     )
 }
 
+/// `|c| = sqrt(c_x^2 + c_y^2 + c_z^2)`, summed in that order; when `c_x = c_y = 0` (a
+/// horizontal axis and line of sight) and `1e-150 <= |c_z| <= 1e150`, `|c_z|` itself
+/// without the square root, which is the same bits: `0 + 0 + c_z^2 = c_z^2`, and
+/// `sqrt(c_z^2) = |c_z|` exactly in binary floating point for a `c_z^2` that neither
+/// underflows nor overflows.
+#[inline]
+pub fn cross_norm(c: &Vector3<f64>) -> f64 {
+    let z = c.z.abs();
+    if c.x == 0.0 && c.y == 0.0 && (1e-150..=1e150).contains(&z) {
+        z
+    } else {
+        (c.x * c.x + c.y * c.y + c.z * c.z).sqrt()
+    }
+}
+
 /// The conical angle `beta` in `[0, pi]` between a 3-D array axis `axis` (unit) and a 3-D
 /// line of sight `los`: `cos beta = a . d / |d|`, computed as `atan2(|a x d|, a . d)` with
 /// `|a x d| = sqrt(c_x^2 + c_y^2 + c_z^2)` and `a . d = a_x d_x + a_y d_y + a_z d_z` summed in
@@ -349,7 +375,7 @@ pub fn cross_3d(a: &Vector3<f64>, d: &Vector3<f64>) -> Vector3<f64> {
 #[inline]
 pub fn conical_angle_3d(axis: &Vector3<f64>, los: &Vector3<f64>) -> f64 {
     let c = cross_3d(axis, los);
-    let cross = (c.x * c.x + c.y * c.y + c.z * c.z).sqrt();
+    let cross = cross_norm(&c);
     let dot = axis.x * los.x + axis.y * los.y + axis.z * los.z;
     crate::fastmath::atan2(cross, dot)
 }

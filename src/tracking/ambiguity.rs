@@ -320,59 +320,39 @@ pub fn run_two_sided_bank<F: Filter>(
     obs: &[ConeObservation],
     out: &mut Vec<SidePoint>,
 ) -> std::result::Result<(), FilterFailure> {
+    if config.components <= 1 {
+        return pair::run_pair(filter, motion, prior, noise, obs, out);
+    }
+    run_bank(filter, motion, prior, noise, config, obs, out)
+}
+
+/// The general bank of [`run_two_sided_bank`], any number of components per side (one
+/// component per side runs [`pair::run_pair`], the same bits: tested).
+fn run_bank<F: Filter>(
+    filter: &F,
+    motion: &NearlyConstantVelocity,
+    prior: &BearingPrior,
+    noise: &ConeNoise,
+    config: &SideBankConfig,
+    obs: &[ConeObservation],
+    out: &mut Vec<SidePoint>,
+) -> std::result::Result<(), FilterFailure> {
     out.clear();
     let fail = |step: usize, t_s: f64, error: Error| FilterFailure { step, t_s, error };
-    let Some(first) = obs.first() else {
-        return Err(fail(
-            0,
-            f64::NAN,
-            Error::invalid("run_two_sided", "observations", "need at least one"),
-        ));
-    };
-    let Some(beta1) = first.cone else {
-        return Err(fail(
-            0,
-            first.t_s,
-            Error::invalid(
-                "run_two_sided",
-                "cone",
-                "the first sample has no cone (blind sector): cannot initiate",
-            ),
-        ));
-    };
-    let frame = AxisFrame::of(&first.pose);
-    let prior = BearingPrior {
-        bearing_sd_rad: noise.sd_at(beta1),
-        ..*prior
-    };
-    // In the frame the first axis heads 0 and the acoustic centre is the origin, so the
-    // port bearing is beta_1 itself (in the horizontal plane; with a pitch or a depth
-    // difference the horizontal bearing of the cone differs from beta_1 by a fraction of
-    // the prior's spread at the ranges of interest, and the filters take it from there).
-    let first_bearing = BearingModel::new(Vector2::zeros(), prior.bearing_sd_rad)
-        .map_err(|e| fail(0, first.t_s, e))?
-        .measurement(first.t_s, beta1);
-    let (states, log_w) = initial_mixture(
-        &prior,
-        &first_bearing,
-        config.components.max(1),
-        &config.span,
-        config.weights,
-    )
-    .map_err(|e| fail(0, first.t_s, e))?;
+    let (frame, states, log_w) = initiate(prior, noise, config, obs)?;
     let port = Hypothesis {
         innovations: vec![None; states.len()],
         states,
-        // Each side starts with half the mass.
-        log_w: log_w.iter().map(|l| l - std::f64::consts::LN_2).collect(),
+        log_w,
     };
     let starboard = Hypothesis {
         states: port.states.iter().map(mirror_state).collect(),
         ..port.clone()
     };
     let mut hyp = [port, starboard];
-    out.push(point(&frame, first.t_s, &hyp));
-    let mut t = first.t_s;
+    let t0 = obs[0].t_s;
+    out.push(point(&frame, t0, &hyp));
+    let mut t = t0;
     for (k, o) in obs.iter().enumerate().skip(1) {
         let dt = time_step(t, o.t_s).map_err(|e| fail(k, o.t_s, e))?;
         let pose = frame.pose(&o.pose);
@@ -414,6 +394,60 @@ pub fn run_two_sided_bank<F: Filter>(
         out.push(point(&frame, t, &hyp));
     }
     Ok(())
+}
+
+/// The initiation shared by the two-hypothesis runs: the first observation's axis frame
+/// and the port side's components in it (states and log-weights, the side's half of the
+/// mass included), or the failure of a run that cannot start (no observation, no first
+/// cone, a bad prior).
+pub(crate) fn initiate(
+    prior: &BearingPrior,
+    noise: &ConeNoise,
+    config: &SideBankConfig,
+    obs: &[ConeObservation],
+) -> std::result::Result<(AxisFrame, Vec<GaussianState>, Vec<f64>), FilterFailure> {
+    let fail = |step: usize, t_s: f64, error: Error| FilterFailure { step, t_s, error };
+    let Some(first) = obs.first() else {
+        return Err(fail(
+            0,
+            f64::NAN,
+            Error::invalid("run_two_sided", "observations", "need at least one"),
+        ));
+    };
+    let Some(beta1) = first.cone else {
+        return Err(fail(
+            0,
+            first.t_s,
+            Error::invalid(
+                "run_two_sided",
+                "cone",
+                "the first sample has no cone (blind sector): cannot initiate",
+            ),
+        ));
+    };
+    let frame = AxisFrame::of(&first.pose);
+    let prior = BearingPrior {
+        bearing_sd_rad: noise.sd_at(beta1),
+        ..*prior
+    };
+    // In the frame the first axis heads 0 and the acoustic centre is the origin, so the
+    // port bearing is beta_1 itself (in the horizontal plane; with a pitch or a depth
+    // difference the horizontal bearing of the cone differs from beta_1 by a fraction of
+    // the prior's spread at the ranges of interest, and the filters take it from there).
+    let first_bearing = BearingModel::new(Vector2::zeros(), prior.bearing_sd_rad)
+        .map_err(|e| fail(0, first.t_s, e))?
+        .measurement(first.t_s, beta1);
+    let (states, log_w) = initial_mixture(
+        &prior,
+        &first_bearing,
+        config.components.max(1),
+        &config.span,
+        config.weights,
+    )
+    .map_err(|e| fail(0, first.t_s, e))?;
+    // Each side starts with half the mass.
+    let log_w = log_w.iter().map(|l| l - std::f64::consts::LN_2).collect();
+    Ok((frame, states, log_w))
 }
 
 fn step<F: Filter>(
@@ -518,6 +552,8 @@ fn point(frame: &AxisFrame, t_s: f64, hyp: &[Hypothesis; 2]) -> SidePoint {
         innovation: likelier.innovations[best],
     }
 }
+
+pub(crate) mod pair;
 
 #[cfg(test)]
 pub(crate) mod tests;

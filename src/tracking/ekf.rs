@@ -48,6 +48,11 @@ impl Filter for Ekf {
         "EKF"
     }
 
+    /// True: see [`Filter::mirror_exact`].
+    fn mirror_exact(&self) -> bool {
+        true
+    }
+
     #[inline]
     fn predict<Mo: MotionModel + ?Sized>(
         &self,

@@ -64,6 +64,19 @@ pub trait Filter: Send + Sync {
         model: &H,
     ) -> Result<Update<M>>;
 
+    /// Whether [`Filter::predict`] and [`Filter::update`] commute with the mirror in the x
+    /// axis bit for bit: for a state `(D x, D P D)`, `D = diag(1, -1, 1, -1)`, and a
+    /// measurement model giving the same prediction with the Jacobian `H D`, the results are
+    /// the mirrors of those for `(x, P)` and `H`, with the same innovation. True for the EKF
+    /// (each entry of every product it forms is a sum of terms carrying the same sign
+    /// factor `d_i d_j`, summed in the same order); false by default, and for the
+    /// sigma-point filters, whose mirrored points come in another order (so their sums are
+    /// rounded differently). The two-hypothesis runs use it to compute one update of an
+    /// exactly mirrored pair ([`crate::tracking::ambiguity`]).
+    fn mirror_exact(&self) -> bool {
+        false
+    }
+
     /// [`Filter::predict`] then [`Filter::update`].
     fn step<Mo: MotionModel + ?Sized, H: MeasurementModel<M> + ?Sized, const M: usize>(
         &self,

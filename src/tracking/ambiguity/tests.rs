@@ -252,3 +252,75 @@ fn frame_round_trip_and_exact_mirror() {
     let m = mirror_state(&mirror_state(&g));
     assert_eq!(m, g);
 }
+
+/// Every bit of a run's output (signed zeros told apart).
+fn bits(pts: &[SidePoint]) -> Vec<u64> {
+    let mut out = Vec::new();
+    for p in pts {
+        out.push(p.t_s.to_bits());
+        out.push(p.p_starboard.to_bits());
+        for g in [&p.merged, &p.port, &p.starboard] {
+            out.extend(g.mean.iter().chain(g.cov.iter()).map(|v| v.to_bits()));
+        }
+        if let Some(i) = p.innovation {
+            out.extend([i.value[0].to_bits(), i.cov[(0, 0)].to_bits(), i.nis.to_bits()]);
+        }
+    }
+    out
+}
+
+/// The one-filter-per-side run ([`pair::run_pair`]) gives the general bank's bits with one
+/// component per side, and its mirror shortcut (the starboard update of an exact mirror pair
+/// on the first axis computed as the port one's mirror) gives the bits of the full
+/// computation for the EKF ([`Filter::mirror_exact`]): straight and turning tows, noisy and
+/// noise-free cones, 5 seeds, a blind sample in the middle. The test can fail: the shortcut
+/// forced on the UKF and the CKF (whose mirrored sigma points come in another order) does
+/// change bits, which is why they do not take it.
+#[test]
+fn one_filter_per_side_and_its_mirror_shortcut_give_the_general_banks_bits() {
+    let (ekf, ukf, ckf) = filters();
+    let (m, pr, n, one) = (motion(), prior(), law(), SideBankConfig::single());
+    let mut sigma_shortcut_differs = [false, false];
+    for turn in [false, true] {
+        let poses = ship_poses(turn);
+        for seed in 0..5 {
+            for noise_free in [false, true] {
+                let mut obs = cones(&poses, seed, noise_free);
+                obs[7].cone = None;
+                let case = format!("turn {turn} seed {seed} noise-free {noise_free}");
+                // (general, pair without the shortcut, pair with it forced on)
+                fn three<F: Filter>(
+                    f: &F,
+                    m: &NearlyConstantVelocity,
+                    pr: &BearingPrior,
+                    n: &ConeNoise,
+                    one: &SideBankConfig,
+                    obs: &[ConeObservation],
+                ) -> [Vec<u64>; 3] {
+                    let mut g = Vec::new();
+                    run_bank(f, m, pr, n, one, obs, &mut g).unwrap();
+                    assert_eq!(g.len(), obs.len());
+                    let mut a = Vec::new();
+                    pair::run_pair_with(f, m, pr, n, obs, &mut a, false).unwrap();
+                    let mut b = Vec::new();
+                    pair::run_pair_with(f, m, pr, n, obs, &mut b, true).unwrap();
+                    [bits(&g), bits(&a), bits(&b)]
+                }
+                let [g, a, b] = three(&ekf, &m, &pr, &n, &one, &obs);
+                assert!(g == a && g == b, "ekf {case}");
+                for (k, [g, a, b]) in [
+                    three(&ukf, &m, &pr, &n, &one, &obs),
+                    three(&ckf, &m, &pr, &n, &one, &obs),
+                ]
+                .into_iter()
+                .enumerate()
+                {
+                    assert!(g == a, "sigma-point filter {k} {case}");
+                    sigma_shortcut_differs[k] |= g != b;
+                }
+            }
+        }
+    }
+    assert!(!ukf.mirror_exact() && !ckf.mirror_exact() && ekf.mirror_exact());
+    assert_eq!(sigma_shortcut_differs, [true, true]);
+}

@@ -1,0 +1,181 @@
+//! The two-hypothesis run with one Gaussian filter per side ([`super::run_two_sided`]):
+//! the same arithmetic as the general bank of [`super::run_two_sided_bank`] with one
+//! component per side, bit for bit, without its per-side vectors and with the two states
+//! borrowed (not copied) where the estimate is formed.
+//!
+//! **Exact mirrors, computed once.** While the pose is on the first axis exactly (heading 0
+//! and across-axis offset 0 in the axis frame, as [`super::AxisFrame::pose`] snaps a
+//! straight tow) and the starboard state is the bit-exact mirror of the port one (the
+//! initiation makes it so), the cone model is exactly mirror-symmetric (the same predicted
+//! cone, the Jacobian mirrored), and a filter whose predict and update commute with the
+//! mirror bit for bit ([`Filter::mirror_exact`]: the EKF) gives the starboard update as
+//! the mirror of the port one, with the same innovation and likelihood. The run then
+//! computes the port update and mirrors it instead of running the filter a second time;
+//! the outputs are the same bits (tested against the full computation).
+
+use nalgebra::Vector1;
+
+use super::{
+    AxisFrame, ConeObservation, SideBankConfig, SidePoint, initiate, merge, mirror_state,
+};
+use crate::error::Error;
+use crate::tracking::filter::{Filter, Innovation};
+use crate::tracking::init::BearingPrior;
+use crate::tracking::line_array::{ConeNoise, LineArrayModel};
+use crate::tracking::mixture::log_likelihood;
+use crate::tracking::ncv::NearlyConstantVelocity;
+use crate::tracking::run::{FilterFailure, time_step};
+use crate::tracking::state::GaussianState;
+
+/// [`super::run_two_sided`]: one filter per side (module docs).
+pub(super) fn run_pair<F: Filter>(
+    filter: &F,
+    motion: &NearlyConstantVelocity,
+    prior: &BearingPrior,
+    noise: &ConeNoise,
+    obs: &[ConeObservation],
+    out: &mut Vec<SidePoint>,
+) -> std::result::Result<(), FilterFailure> {
+    run_pair_with(filter, motion, prior, noise, obs, out, filter.mirror_exact())
+}
+
+/// [`run_pair`], with the mirror shortcut allowed or not (`mirror`; the tests compare the
+/// two).
+pub(super) fn run_pair_with<F: Filter>(
+    filter: &F,
+    motion: &NearlyConstantVelocity,
+    prior: &BearingPrior,
+    noise: &ConeNoise,
+    obs: &[ConeObservation],
+    out: &mut Vec<SidePoint>,
+    mirror: bool,
+) -> std::result::Result<(), FilterFailure> {
+    out.clear();
+    let fail = |step: usize, t_s: f64, error: Error| FilterFailure { step, t_s, error };
+    let (frame, states, log_w) = initiate(prior, noise, &SideBankConfig::single(), obs)?;
+    let port = states[0];
+    let mut states = [port, mirror_state(&port)];
+    let mut log_w = [log_w[0], log_w[0]];
+    let mut innovations: [Option<Innovation<1>>; 2] = [None, None];
+    let t0 = obs[0].t_s;
+    out.push(point(&frame, t0, &states, &log_w, &innovations));
+    let mut t = t0;
+    let mut mirrored = mirror;
+    for (k, o) in obs.iter().enumerate().skip(1) {
+        let dt = time_step(t, o.t_s).map_err(|e| fail(k, o.t_s, e))?;
+        let pose = frame.pose(&o.pose);
+        let model = match o.cone {
+            Some(z) => Some(
+                LineArrayModel::new(&pose, o.target_depth_m, noise.sd_at(z))
+                    .map_err(|e| fail(k, o.t_s, e))?,
+            ),
+            None => None,
+        };
+        // The pair is still the exact mirror it started as while every step so far took
+        // the shortcut (which makes it so); off the first axis it stops for good.
+        mirrored = mirrored && pose.heading == 0.0 && pose.position.y == 0.0;
+        let mut last_err = None;
+        let mut i = 0;
+        while i < 2 {
+            if !log_w[i].is_finite() {
+                i += 1;
+                continue;
+            }
+            match step_in_place(filter, motion, &mut states[i], dt, o.cone, model.as_ref()) {
+                Ok(innovation) => {
+                    if let Some(inn) = &innovation {
+                        log_w[i] += log_likelihood(inn);
+                    }
+                    innovations[i] = innovation;
+                    if i == 0 && mirrored {
+                        states[1] = mirror_state(&states[0]);
+                        innovations[1] = innovations[0];
+                        log_w[1] = log_w[0];
+                        break;
+                    }
+                }
+                Err(e) => {
+                    // The starboard filter runs on its own from here (it fails too, as the
+                    // mirror of a failed port update, but with its own error).
+                    mirrored = false;
+                    log_w[i] = f64::NEG_INFINITY;
+                    last_err = Some(e);
+                }
+            }
+            i += 1;
+        }
+        if !(log_w[0].is_finite() || log_w[1].is_finite()) {
+            let e = last_err.unwrap_or_else(|| Error::NonFinite {
+                context: "two-sided tracker: every component lost".into(),
+            });
+            return Err(fail(k, o.t_s, e));
+        }
+        t = o.t_s;
+        out.push(point(&frame, t, &states, &log_w, &innovations));
+    }
+    Ok(())
+}
+
+/// [`super::step`] writing the new state into `state` (left as it was on failure), with
+/// the prediction and the update borrowed where they are (not moved out of their results:
+/// a sigma-point prediction is a few hundred bytes).
+#[inline]
+fn step_in_place<F: Filter>(
+    filter: &F,
+    motion: &NearlyConstantVelocity,
+    state: &mut GaussianState,
+    dt: f64,
+    cone: Option<f64>,
+    model: Option<&LineArrayModel>,
+) -> crate::Result<Option<Innovation<1>>> {
+    let pred = filter.predict(state, motion, dt);
+    let pred = match &pred {
+        Ok(p) => p,
+        Err(e) => return Err(e.clone()),
+    };
+    match (cone, model) {
+        (Some(z), Some(m)) => {
+            let up = filter.update(pred, &Vector1::new(z), m);
+            match &up {
+                Ok(u) => {
+                    *state = u.state;
+                    Ok(Some(u.innovation))
+                }
+                Err(e) => Err(e.clone()),
+            }
+        }
+        _ => {
+            let s = pred.as_ref();
+            s.check_finite("two-sided tracker: prediction")?;
+            *state = *s;
+            Ok(None)
+        }
+    }
+}
+
+/// [`super::point`] for one component per side: the same weights, merge and conversions.
+pub(crate) fn point(
+    frame: &AxisFrame,
+    t_s: f64,
+    states: &[GaussianState; 2],
+    log_w: &[f64; 2],
+    innovations: &[Option<Innovation<1>>; 2],
+) -> SidePoint {
+    // A side's log-weight is its one component's (`-inf` once it failed).
+    let (lp, ls) = (log_w[0], log_w[1]);
+    let p_starboard = match (lp.is_finite(), ls.is_finite()) {
+        (true, true) => 1.0 / (1.0 + (lp - ls).exp()),
+        (true, false) => 0.0,
+        _ => 1.0,
+    };
+    let merged = merge(&[(1.0 - p_starboard, &states[0]), (p_starboard, &states[1])]);
+    let likelier = usize::from(p_starboard > 0.5);
+    SidePoint {
+        t_s,
+        merged: frame.world_of(&merged),
+        port: frame.world_of(&states[0]),
+        starboard: frame.world_of(&states[1]),
+        p_starboard,
+        innovation: innovations[likelier],
+    }
+}
