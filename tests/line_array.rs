@@ -189,15 +189,16 @@ fn line_array_keys_are_validated() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("cone_noise") || e.contains("sine"), "{e}");
-    // A bearing-only tracker on a line-array scenario is refused with the allowed list.
+    // A tracker that cannot run on cones is refused with the allowed list (every tracker
+    // of the registry runs on cones: an unknown name stands in).
     let en = Engagement::from_scenario(&scenario()).unwrap();
     let d = en.draw_run(1, 0).unwrap();
     let e = en
-        .evaluate_cones(&d, "mpekf", ArrayPoseModel::Cable)
+        .evaluate_cones(&d, "nope", ArrayPoseModel::Cable)
         .unwrap_err()
         .to_string();
     assert!(
-        e.contains("ekf, ukf, ckf") && e.contains("gsckf, pf, map"),
+        e.contains("ekf, ukf, ckf") && e.contains("gsckf, mpekf, pf, map"),
         "{e}"
     );
 }

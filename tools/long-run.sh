@@ -32,10 +32,10 @@ for sc in embedded "$ROOT"/scenarios/*.toml; do
     dirs=()
     t0=$(date +%s)
     if [ "$sc" != embedded ] && grep -qE '^measurement *= *"line_array"' "$sc"; then
-        # A line-array study: the trackers that run on cones (all but mpekf), every
-        # array-pose model, unsharded (its resolution quantiles need every run's record).
+        # A line-array study: every tracker (all run on cones), every array-pose model,
+        # unsharded (its resolution quantiles need every run's record).
         d="$OUT/$name"
-        cf=$(echo "$FILTERS" | tr ',' '\n' | grep -vx mpekf | paste -sd, -)
+        cf="$FILTERS"
         if [ ! -f "$d/summary.csv" ]; then
             if ! "$BIN" mc "${arg[@]}" --runs "$RUNS" --filters "$cf" \
                 --sensors ship,wake,cable,compass --out "$d" > "$OUT/$name.txt" 2> "$d.err"; then

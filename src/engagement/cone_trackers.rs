@@ -2,26 +2,30 @@
 //! [`crate::tracking::ambiguity`] and the trackers that handle both sides natively, the
 //! GS-CKF's mixture ([`crate::tracking::gsckf::run_gsckf_cones`]), the particle filter's
 //! set ([`crate::tracking::run_pf_cones`]), and the two-hypothesis batch MAP
-//! ([`crate::tracking::run_map_cones`]), all configured from the scenario.
+//! ([`crate::tracking::run_map_cones`]), and the MP-EKF as a two-hypothesis bank
+//! ([`crate::tracking::run_mpekf_cones`]), all configured from the scenario.
 
 use crate::error::{Error, Result};
 use crate::scenario::Scenario;
 use crate::tracking::ambiguity::{ConeObservation, SidePoint, run_two_sided, run_two_sided_bank};
 use crate::tracking::gsckf::run_gsckf_cones;
 use crate::tracking::{
-    BatchMap, BearingPrior, FilterFailure, GsCkf, ParticleFilter, RunStream, TrackContext, Tracker,
-    run_map_cones, run_pf_cones,
+    BatchMap, BearingPrior, FilterFailure, GsCkf, MpEkf, MpEkfConfig, ParticleFilter, RunStream,
+    TrackContext, Tracker, run_map_cones, run_mpekf_cones, run_pf_cones,
 };
 
 use super::Engagement;
-use super::registry::{gsckf_config, map_config, pf_config};
+use super::registry::{gsckf_config, map_config, mpekf_config, pf_config};
 
 /// The trackers a line-array study can run: the Gaussian filters as two-hypothesis banks
 /// (one filter per side), the range-parameterised banks per side (`rpekf`, `rpukf`:
 /// `[tracker.bank]`'s components on each side), the GS-CKF as one mixture over both sides
 /// (`gsckf`, `[tracker.gsckf]`), the particle filter as one set over both sides (`pf`,
-/// `[tracker.pf]`), and one batch MAP per side (`map`, `[tracker.map]`).
-pub const CONE_FILTERS: [&str; 8] = ["ekf", "ukf", "ckf", "rpekf", "rpukf", "gsckf", "pf", "map"];
+/// `[tracker.pf]`), one batch MAP per side (`map`, `[tracker.map]`), and one modified-polar
+/// EKF per side (`mpekf`, `[tracker.mpekf]`).
+pub const CONE_FILTERS: [&str; 9] = [
+    "ekf", "ukf", "ckf", "rpekf", "rpukf", "gsckf", "mpekf", "pf", "map",
+];
 
 /// The scenario's configurations of the trackers that run natively on cones.
 #[derive(Debug, Clone)]
@@ -32,6 +36,8 @@ pub struct ConeTrackers {
     pub pf: ParticleFilter,
     /// The batch MAP (`[tracker.map]`).
     pub map: BatchMap,
+    /// The MP-EKF's configuration (`[tracker.mpekf]`).
+    pub mpekf: MpEkfConfig,
 }
 
 impl ConeTrackers {
@@ -41,6 +47,11 @@ impl ConeTrackers {
             gsckf: GsCkf::new("gsckf", gsckf_config(sc))?,
             pf: ParticleFilter::new("pf", pf_config(sc))?,
             map: BatchMap::new("map", map_config(sc))?,
+            mpekf: {
+                let c = mpekf_config(sc);
+                MpEkf::with_config("mpekf", c)?;
+                c
+            },
         })
     }
 }
@@ -81,6 +92,7 @@ impl Engagement {
                 run_pf_cones(&c.pf, &mut seeder, m, prior, n, obs, out)
             }
             "map" => run_map_cones(c.map.config(), m, prior, n, obs, out),
+            "mpekf" => run_mpekf_cones(&c.mpekf, m, prior, n, obs, out),
             other => {
                 return Err(Error::invalid(
                     "command line",

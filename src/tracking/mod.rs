@@ -99,6 +99,7 @@ pub use line_array::{ConeMeasurement, ConeNoise, LineArrayModel, Side, branch_be
 pub use map::cones::run_map_cones;
 pub use map::{BatchMap, MapConfig};
 pub use models::{LinearMeasurement, Measurement, MeasurementModel, MotionModel};
+pub use mpekf::cones::{cone_measurement_mp, run_mpekf_cones};
 pub use mpekf::{MpEkf, MpEkfConfig};
 pub use ncv::NearlyConstantVelocity;
 pub use pf::{ParticleFilter, PfConfig, run_pf_cones};

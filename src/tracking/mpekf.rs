@@ -290,6 +290,58 @@ pub(crate) fn predict_mp(
     }
 }
 
+/// A Cartesian Gaussian in modified polar coordinates about a sensor at `s` with reference
+/// velocity `v_ref`: the mean by the exact map, `P_mp = J P J^T` (symmetrised).
+pub(crate) fn cartesian_to_mp(
+    g: &GaussianState,
+    s: &Vector2<f64>,
+    v_ref: &Vector2<f64>,
+) -> Result<GaussianState> {
+    let (y, j) = to_mp(&g.mean, s, v_ref).ok_or_else(|| fail("prior at the sensor"))?;
+    Ok(GaussianState::new(
+        y,
+        symmetrise(&(j * g.cov * j.transpose())),
+    ))
+}
+
+/// The MP prediction of `state` over `dt` to the sensor position `s1` (displacement
+/// `disp`, reference velocities `v_ref0` and `v_ref1`): `y' = f(y)` exactly, `P' = F P F^T +
+/// G Q G^T` with `G = dy/dx` at the predicted state (the type's documentation).
+pub(crate) fn predict_step(
+    state: &GaussianState,
+    motion: &NearlyConstantVelocity,
+    dt: f64,
+    disp: &Vector2<f64>,
+    v_ref0: &Vector2<f64>,
+    v_ref1: &Vector2<f64>,
+    s1: &Vector2<f64>,
+) -> Result<(StateVector, StateMatrix)> {
+    let (yp, f) = predict_mp(&state.mean, dt, disp, v_ref0, v_ref1)
+        .ok_or_else(|| fail("predicted target at the sensor"))?;
+    let q = motion.noise(dt);
+    let (xp, _) = from_mp(&yp, s1, v_ref1).ok_or_else(|| fail("predicted 1/r <= 0"))?;
+    let (_, g) = to_mp(&xp, s1, v_ref1).ok_or_else(|| fail("predicted target at the sensor"))?;
+    let pm = symmetrise(&(f * state.cov * f.transpose() + g * q * g.transpose()));
+    Ok((yp, pm))
+}
+
+/// The Cartesian summary of the MP estimate `(y, p)` about a sensor at `s1` with reference
+/// velocity `v_ref1`: the exact map of the mean, `J P J^T` with `J = dx/dy` at it, checked
+/// finite and positive definite.
+pub(crate) fn cartesian_summary(
+    y: &StateVector,
+    p: &StateMatrix,
+    s1: &Vector2<f64>,
+    v_ref1: &Vector2<f64>,
+) -> Result<GaussianState> {
+    let (x, jx) = from_mp(y, s1, v_ref1).ok_or_else(|| fail("updated 1/r <= 0"))?;
+    let cov = symmetrise(&(jx * p * jx.transpose()));
+    let summary = GaussianState::new(x, cov);
+    summary.check_finite("MP-EKF: Cartesian summary")?;
+    check_spd(&cov, "MP-EKF: Cartesian summary covariance")?;
+    Ok(summary)
+}
+
 struct MpRun {
     min_inverse_range: f64,
     motion: NearlyConstantVelocity,
@@ -321,19 +373,11 @@ impl TrackerRun for MpRun {
             None => {
                 // Convert the prior with v_ref,0 = v_ref,1.
                 self.v_ref = v_ref1;
-                let (y, j) = to_mp(&self.prior.mean, &self.sensor, &self.v_ref)
-                    .ok_or_else(|| fail("prior at the sensor"))?;
-                GaussianState::new(y, symmetrise(&(j * self.prior.cov * j.transpose())))
+                cartesian_to_mp(&self.prior, &self.sensor, &self.v_ref)?
             }
         };
         // Predict.
-        let (yp, f) = predict_mp(&state.mean, dt, &disp, &self.v_ref, &v_ref1)
-            .ok_or_else(|| fail("predicted target at the sensor"))?;
-        let q = self.motion.noise(dt);
-        let (xp, _) = from_mp(&yp, &s1, &v_ref1).ok_or_else(|| fail("predicted 1/r <= 0"))?;
-        let (_, g) =
-            to_mp(&xp, &s1, &v_ref1).ok_or_else(|| fail("predicted target at the sensor"))?;
-        let pm = symmetrise(&(f * state.cov * f.transpose() + g * q * g.transpose()));
+        let (yp, pm) = predict_step(&state, &self.motion, dt, &disp, &self.v_ref, &v_ref1, &s1)?;
         // Update: H = [1, 0, 0, 0].
         let z = m.value[0];
         if !z.is_finite() {
@@ -356,11 +400,7 @@ impl TrackerRun for MpRun {
         }
         let p = symmetrise(&(a * pm * a.transpose() + k * k.transpose() * r));
         check_spd(&p, "MP-EKF: posterior covariance")?;
-        let (x, jx) = from_mp(&y, &s1, &v_ref1).ok_or_else(|| fail("updated 1/r <= 0"))?;
-        let cov = symmetrise(&(jx * p * jx.transpose()));
-        let summary = GaussianState::new(x, cov);
-        summary.check_finite("MP-EKF: Cartesian summary")?;
-        check_spd(&cov, "MP-EKF: Cartesian summary covariance")?;
+        let summary = cartesian_summary(&y, &p, &s1, &v_ref1)?;
         self.mp = Some(GaussianState::new(y, p));
         self.sensor = s1;
         self.v_ref = v_ref1;
@@ -382,6 +422,8 @@ impl TrackerRun for MpRun {
         self.innovation
     }
 }
+
+pub(crate) mod cones;
 
 #[cfg(test)]
 mod tests {

@@ -15,9 +15,7 @@
 
 use nalgebra::Vector1;
 
-use super::{
-    AxisFrame, ConeObservation, SideBankConfig, SidePoint, initiate, merge, mirror_state,
-};
+use super::{AxisFrame, ConeObservation, SideBankConfig, SidePoint, initiate, merge, mirror_state};
 use crate::error::Error;
 use crate::tracking::filter::{Filter, Innovation};
 use crate::tracking::init::BearingPrior;
@@ -36,7 +34,15 @@ pub(super) fn run_pair<F: Filter>(
     obs: &[ConeObservation],
     out: &mut Vec<SidePoint>,
 ) -> std::result::Result<(), FilterFailure> {
-    run_pair_with(filter, motion, prior, noise, obs, out, filter.mirror_exact())
+    run_pair_with(
+        filter,
+        motion,
+        prior,
+        noise,
+        obs,
+        out,
+        filter.mirror_exact(),
+    )
 }
 
 /// [`run_pair`], with the mirror shortcut allowed or not (`mirror`; the tests compare the

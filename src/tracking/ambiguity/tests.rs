@@ -263,7 +263,11 @@ fn bits(pts: &[SidePoint]) -> Vec<u64> {
             out.extend(g.mean.iter().chain(g.cov.iter()).map(|v| v.to_bits()));
         }
         if let Some(i) = p.innovation {
-            out.extend([i.value[0].to_bits(), i.cov[(0, 0)].to_bits(), i.nis.to_bits()]);
+            out.extend([
+                i.value[0].to_bits(),
+                i.cov[(0, 0)].to_bits(),
+                i.nis.to_bits(),
+            ]);
         }
     }
     out
