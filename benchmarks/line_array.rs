@@ -1,79 +1,37 @@
 //! The two-hypothesis (port/starboard) EKF and UKF on conical angles against their
-//! single-hypothesis runs on bearings, one 30-sample run of the hull benchmark per
-//! iteration (the target: at most 2.5x). The cones are those of a hull line array
-//! (heading = the ship's course) on the same truth, with the same normals as the bearings'
-//! noise (1.5 deg, constant in cos beta, capped at 10 deg); generated once, outside the
-//! timed loop.
+//! single-hypothesis runs, one 30-sample run of the hull benchmark per iteration (the
+//! issue's target: at most 2.5x). The cones are those of a hull line array (heading = the
+//! ship's course) on the same truth, with the same normals as the bearings' noise (1.5 deg,
+//! constant in cos beta, capped at 10 deg); generated once, outside the timed loop.
+//!
+//! - `*_single_30_samples`: the same filter on the same cones with the side known, each
+//!   cone turned into the bearing on the target's side (with the law's sd at the cone), by
+//!   the bearing filter (`run_bearings_into`); the baseline.
+//! - `*_one_side_cones_30_samples`: one filter on the cone model itself, started on the
+//!   known side (what the cone model costs over the bearing one).
+//! - `*_two_sided_30_samples`: the two-hypothesis bank (`run_two_sided`).
 //!
 //! Run with `cargo bench --bench line_array`.
 
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use nalgebra::Vector2;
-use towed_tma::sensor::SensorPose;
-use towed_tma::ship::{Leg, Schedule, Trajectory, TurnDirection};
-use towed_tma::tracking::ambiguity::{ConeObservation, SidePoint, run_two_sided};
+use towed_tma::tracking::ambiguity::{SidePoint, run_two_sided};
 use towed_tma::tracking::{
-    ConeNoise, Ekf, Filter, LineArrayModel, SigmaPointKf, TrackPoint, run_bearings_into,
+    Ekf, Filter, SigmaPointKf, TrackPoint, run_bearings_into, run_from_into,
 };
-use towed_tma::units;
 
 #[path = "common/hull_run.rs"]
 mod hull_run;
 use hull_run::hull_run;
-
-fn cones() -> (Vec<ConeObservation>, ConeNoise) {
-    let run = hull_run();
-    let ship = Schedule::new(
-        Vector2::zeros(),
-        units::knots_to_mps(5.0),
-        140.0,
-        &[
-            Leg::Hold { duration_s: 720.0 },
-            Leg::Turn {
-                to_course_deg: 20.0,
-                rate_deg_per_min: 30.0,
-                direction: TurnDirection::Port,
-            },
-        ],
-    )
-    .unwrap();
-    let sd = units::deg_to_rad(1.5);
-    let noise = ConeNoise::Cosine {
-        sd_u: sd,
-        cap_rad: units::deg_to_rad(10.0),
-    };
-    let obs = run
-        .bearings
-        .iter()
-        .zip(&run.truth)
-        .map(|(b, x)| {
-            let s = ship.state(b.t_s);
-            let pose = SensorPose {
-                t: b.t_s,
-                position: s.pos,
-                heading: s.course_math(),
-                depth: 0.0,
-                pitch: 0.0,
-            };
-            let m = LineArrayModel::new(&pose, 0.0, 1.0).unwrap();
-            let beta = m.cone_to(&Vector2::new(x[0], x[1]));
-            // The bearing's own noise normal, recovered from the measurement.
-            let n = units::wrap_pi(b.value[0] - b.model.bearing_to(&Vector2::new(x[0], x[1]))) / sd;
-            ConeObservation {
-                t_s: b.t_s,
-                pose,
-                target_depth_m: 0.0,
-                cone: Some(noise.noisy(beta, n)),
-            }
-        })
-        .collect();
-    (obs, noise)
-}
+#[path = "common/line_array_run.rs"]
+mod line_array_run;
+use line_array_run::{cone_measurements, cones, known_side_bearings};
 
 fn pair<F: Filter>(c: &mut Criterion, name: &str, filter: &F) {
     let run = hull_run();
+    let (obs, noise) = cones(&run);
+    let bearings = known_side_bearings(&run, &obs, &noise);
     let mut single: Vec<TrackPoint<1>> = Vec::with_capacity(30);
     c.bench_function(&format!("{name}_single_30_samples"), |b| {
         b.iter(|| {
@@ -81,14 +39,32 @@ fn pair<F: Filter>(c: &mut Criterion, name: &str, filter: &F) {
                 black_box(filter),
                 &run.motion,
                 black_box(&run.prior),
-                black_box(&run.bearings),
+                black_box(&bearings),
                 &mut single,
             )
             .unwrap();
             black_box(single.last().copied())
         })
     });
-    let (obs, noise) = cones();
+    let measured = cone_measurements(&obs, &noise);
+    let b0 = &bearings[0];
+    let initial = run.prior.initiate(b0.value[0], &b0.model.sensor).unwrap();
+    let mut one: Vec<TrackPoint<1>> = Vec::with_capacity(30);
+    c.bench_function(&format!("{name}_one_side_cones_30_samples"), |b| {
+        b.iter(|| {
+            run_from_into(
+                black_box(filter),
+                &run.motion,
+                black_box(initial),
+                b0.t_s,
+                black_box(&measured[1..]),
+                0,
+                &mut one,
+            )
+            .unwrap();
+            black_box(one.last().copied())
+        })
+    });
     let mut two: Vec<SidePoint> = Vec::with_capacity(30);
     c.bench_function(&format!("{name}_two_sided_30_samples"), |b| {
         b.iter(|| {
