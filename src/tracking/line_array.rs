@@ -282,14 +282,16 @@ impl MeasurementModel<1> for LineArrayModel {
         // u = (a x d) / |a x d|, zero on the axis (the kink: the planar model's side sign 0).
         let n = cross_3d(&self.axis, &d);
         let nn = cross_norm(&n);
-        let u = if !(nn > 0.0) {
-            Vector3::zeros()
-        } else if n.x == 0.0 && n.y == 0.0 && nn == n.z.abs() {
-            // Horizontal: n / |n| is (n_x, n_y, sign n_z) exactly (a zero divided by a
-            // positive number keeps its sign; n_z / |n_z| is +-1), without the divisions.
-            Vector3::new(n.x, n.y, n.z.signum())
+        let u = if nn > 0.0 {
+            if n.x == 0.0 && n.y == 0.0 && nn == n.z.abs() {
+                // Horizontal: n / |n| is (n_x, n_y, sign n_z) exactly (a zero divided by a
+                // positive number keeps its sign; n_z / |n_z| is +-1), without the divisions.
+                Vector3::new(n.x, n.y, n.z.signum())
+            } else {
+                n / nn
+            }
         } else {
-            n / nn
+            Vector3::zeros()
         };
         SMatrix::<f64, 1, 4>::new(
             (u.y * d.z - u.z * d.y) / r2,
