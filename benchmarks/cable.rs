@@ -58,7 +58,7 @@ fn whole_scenario_with(
         }
         let model = sc.chain_model();
         let ship = sc.trajectory().unwrap();
-        let times = sc.output_times();
+        let times: Vec<f64> = sc.output_times().collect();
         // The planar chain's settings (adaptive 1e-6 unless overridden above).
         let settings = sc.integrator_settings_for(2);
         if nc + na >= 1000 {

@@ -36,7 +36,7 @@ fn whole_scenario(c: &mut Criterion) {
     };
     assert_eq!((m3.gravity(), m3.tow_depth()), (STANDARD_GRAVITY, 5.0));
     let ship = sc.trajectory().unwrap();
-    let times = sc.output_times();
+    let times: Vec<f64> = sc.output_times().collect();
     // The planar chain's default (adaptive RK4(3), tolerance 1e-6) and the 3-D chain's
     // (implicit ROS2, tolerance 1e-5: on this chain as close to MoorDyn as the adaptive pair
     // at 1e-6, see tests/cable3d.rs), both from the scenario's [integrator] table.

@@ -79,7 +79,7 @@ fn gravity_zero_reproduces_the_planar_chain() {
     let planar = sc.chain_model();
     let m3 = model3(&sc, 0.0, 5.0);
     let ship = sc.trajectory().unwrap();
-    let times = sc.output_times();
+    let times: Vec<f64> = sc.output_times().collect();
     for (method, bound) in [
         (Method::Rk4 { dt: 0.2 }, 1e-9),
         (sc.integrator_settings_for(2).method, 0.05),
@@ -121,7 +121,7 @@ fn neutrally_buoyant_chain_stays_in_its_plane() {
     let m3 = model3(&sc, G, 30.0);
     assert!(m3.submerged_weights().iter().all(|w| w.abs() < 1e-15));
     let settings = sc.integrator_settings_for(2);
-    let times = sc.output_times();
+    let times: Vec<f64> = sc.output_times().collect();
     let turning = sc.trajectory().unwrap();
     let straight = straight_schedule(140.0, 5.0);
     for ship in [turning.as_ref(), &straight as &dyn Trajectory] {
@@ -601,7 +601,7 @@ fn every_integrator_runs_the_3d_chain() {
     let sc = paper(20, 6);
     let m = model3(&sc, G, 5.0);
     let ship = sc.trajectory().unwrap();
-    let times = sc.output_times();
+    let times: Vec<f64> = sc.output_times().collect();
     let fine = cg_path(&m, ship.as_ref(), &times, Method::Rk4 { dt: 0.05 });
     let cases = [
         (sc.integrator_settings_for(2).method, 0.05),

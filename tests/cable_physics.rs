@@ -481,7 +481,7 @@ fn adaptive_agrees_with_fine_rk4() {
     let model = paper_model(20, 6, 1.0, DragLaw::Morison);
     let sc = Scenario::paper();
     let ship = sc.schedule().unwrap();
-    let times = sc.output_times();
+    let times: Vec<f64> = sc.output_times().collect();
     let fine = cg_at(&model, &ship, &times, Method::Rk4 { dt: 0.05 });
     let adaptive = cg_at(&model, &ship, &times, sc.integrator_settings_for(2).method);
     let d = max_dist(&fine, &adaptive);

@@ -6,8 +6,10 @@
 //!
 //! The runs with the flag are stopped early: the child gets a 4 GB address-space limit (so a
 //! size that cannot be held is the typed out-of-memory error, exit 1, never the allocator's
-//! abort, exit 134, and never a shared machine's memory), and the months-long study is
-//! killed once its first progress line is read.
+//! abort, exit 134, and never a shared machine's memory), the months-long study is killed
+//! once its first progress line is read, and the months-long `simulate` once its rows are
+//! seen going to its temporary file in small memory (it holds neither its output times nor
+//! its rows).
 
 #![cfg(unix)]
 
@@ -112,13 +114,77 @@ fn a_duration_of_1e11_s_is_refused_and_with_the_flag_starts() {
         "o.csv",
         "--allow-large",
     ];
-    let (code, err, _) = run(d.path(), &args, Duration::from_secs(60));
-    assert!(err.contains("running it anyway (--allow-large)"), "{err}");
-    assert!(err.contains("simulate: progress 0/"), "{err}");
-    // 80 GB of output times do not fit in the 4 GB the test allows: a typed error.
-    assert_eq!(code, 1, "{err}");
-    assert!(err.contains("cannot reserve memory"), "{err}");
-    assert!(!d.path().join("o.csv").exists(), "an output file was left");
+    let seen = streams_in_small_memory(d.path(), &args);
+    assert!(
+        seen.iter()
+            .any(|l| l.contains("running it anyway (--allow-large)")),
+        "{seen:?}"
+    );
+}
+
+/// `simulate` allowed past its limit (`args`, with `--out o.csv`) starts at once, shows its
+/// progress and writes its rows as it goes: the output times are produced one at a time and
+/// the rows go to the temporary file, so after some seconds its resident memory is still
+/// small (the 1e10 output times alone would be 80 GB, beyond the 4 GB the test allows), the
+/// temporary file grows and `o.csv` does not exist (the output is whole or not at all).
+/// Stopped then; returns its standard error's lines.
+fn streams_in_small_memory(dir: &Path, args: &[&str]) -> Vec<String> {
+    let mut child = bin()
+        .args(args)
+        .current_dir(dir)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
+    let mut seen = Vec::new();
+    while let Some(Ok(l)) = lines.next() {
+        seen.push(l.clone());
+        if l.starts_with("simulate: progress 0/") {
+            break;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(30), "{seen:?}");
+    }
+    assert!(
+        seen.iter().any(|l| l.starts_with("simulate: progress 0/")),
+        "no progress: {seen:?}"
+    );
+    let tmp = dir.join(format!(".o.csv.{}.tmp", child.id()));
+    let size = |p: &Path| std::fs::metadata(p).map_or(0, |m| m.len());
+    let mut grew = false;
+    let mut last = 0;
+    for _ in 0..30 {
+        std::thread::sleep(Duration::from_millis(200));
+        let now = size(&tmp);
+        grew |= now > last && last > 0;
+        last = now;
+        if grew && t0.elapsed() > Duration::from_secs(3) {
+            break;
+        }
+    }
+    let rss_kb = std::fs::read_to_string(format!("/proc/{}/status", child.id()))
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmRSS:"))
+                .and_then(|l| l.split_whitespace().nth(1)?.parse::<u64>().ok())
+        });
+    let running = child.try_wait().unwrap().is_none();
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(running, "it stopped: {seen:?}");
+    assert!(grew, "the rows did not go to {} as it ran", tmp.display());
+    assert!(
+        !dir.join("o.csv").exists(),
+        "a partial output under the final name"
+    );
+    if let Some(kb) = rss_kb {
+        // The embedded scenario's whole run needs about 10 MB; the times alone would be 80 GB.
+        assert!(kb < 200_000, "resident memory {kb} kB");
+    }
+    let _ = std::fs::remove_file(&tmp);
+    seen
 }
 
 #[test]
@@ -131,7 +197,7 @@ fn an_output_interval_of_1e_9_s_is_refused_and_with_the_flag_starts() {
         &["1.800e12 rows", "every_s", "another unit than seconds"],
     );
     assert_refused(d.path(), &["simulate", "--every", "1e-9"], &["--every"]);
-    let (code, err, _) = run(
+    streams_in_small_memory(
         d.path(),
         &[
             "simulate",
@@ -141,12 +207,7 @@ fn an_output_interval_of_1e_9_s_is_refused_and_with_the_flag_starts() {
             "--out",
             "o.csv",
         ],
-        Duration::from_secs(60),
     );
-    assert!(err.contains("simulate: progress 0/"), "{err}");
-    assert_eq!(code, 1, "{err}");
-    assert!(err.contains("cannot reserve memory"), "{err}");
-    assert!(!d.path().join("o.csv").exists());
 }
 
 #[test]

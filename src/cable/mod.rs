@@ -25,14 +25,15 @@ pub use chain::{ArrayPose, ChainModel, DragLaw, Link, SectionProps, Workspace};
 pub use chain3d::{ArrayPose3, Chain3Model, Chart, Workspace3};
 pub use from_scenario::chain_model_from;
 pub use integrate::{Method, OdeSystem, Stats};
-pub use model::CableModel;
+pub use model::{CableModel, TrackPoint3};
 pub use sim::{
     CableRun, ChainSystem, IntegratorSettings, Sample, flow_aligned_initial_state, simulate,
-    simulate_from, simulate_with_progress, straight_initial_state,
+    simulate_from, simulate_stream, simulate_with_progress, straight_initial_state,
 };
 pub use sim3d::{
     ArrayTrack3, Cable3Run, Chain3System, Sample3, Start3, array_track3,
-    array_track3_with_progress, initial_state3, simulate3, simulate3_with_progress,
+    array_track3_with_progress, initial_state3, simulate3, simulate3_stream,
+    simulate3_with_progress,
 };
 pub use steady3d::{Equilibrium3, Steady3, equilibrium, steady3};
 pub use wake::{wake_nodes, wake_pose};
@@ -124,4 +125,13 @@ pub fn array_track_with_progress(
         poses,
         stats,
     })
+}
+
+/// The wake-following model at time `t` as a 3-D point (z 0, pitch 0, no tow tension: 0),
+/// the row [`array_track`] with [`TowModel::Wake`] lifted by [`ArrayTrack3::from_planar`]
+/// gives at `t`.
+pub fn wake_point(model: &ChainModel, ship: &dyn Trajectory, t: f64) -> TrackPoint3 {
+    let nodes = wake_nodes(model, ship, t);
+    let pose = model.array_pose(&nodes);
+    TrackPoint3::lift(ship.state(t), &nodes, &pose, 0.0)
 }

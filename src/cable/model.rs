@@ -11,12 +11,15 @@
 //! heading) are the horizontal projections of the 3-D ones, so every consumer of bearings
 //! takes either model unchanged.
 
-use super::chain::{ChainModel, Workspace};
-use super::chain3d::Chain3Model;
-use super::sim::{IntegratorSettings, simulate_with_progress};
-use super::sim3d::{ArrayTrack3, Start3, array_track3_with_progress};
+use nalgebra::{Vector2, Vector3};
+
+use super::chain::{ArrayPose, ChainModel, Workspace};
+use super::chain3d::{ArrayPose3, Chain3Model};
+use super::integrate::Stats;
+use super::sim::{IntegratorSettings, check_increasing, simulate_stream};
+use super::sim3d::{ArrayTrack3, Start3, simulate3_stream};
 use crate::error::Result;
-use crate::ship::Trajectory;
+use crate::ship::{ShipState, Trajectory};
 
 /// A cable model: the planar chain or the chain in three dimensions.
 #[derive(Debug, Clone, PartialEq)]
@@ -76,51 +79,112 @@ impl CableModel {
         settings: &IntegratorSettings,
         progress: &dyn Fn(f64),
     ) -> Result<ArrayTrack3> {
+        let mut track = ArrayTrack3 {
+            times: times.to_vec(),
+            ship: Vec::with_capacity(times.len()),
+            nodes: Vec::with_capacity(times.len()),
+            poses: Vec::with_capacity(times.len()),
+            tow_tension_n: Vec::with_capacity(times.len()),
+            stats: Default::default(),
+        };
+        if times.is_empty() {
+            return Ok(track);
+        }
+        check_increasing(times)?;
+        track.stats = self.stream(ship, times.iter().copied(), settings, |p| {
+            progress(p.ship.t);
+            track.ship.push(p.ship);
+            track.nodes.push(p.nodes);
+            track.poses.push(p.pose);
+            track.tow_tension_n.push(p.tow_tension_n);
+            Ok(())
+        })?;
+        Ok(track)
+    }
+
+    /// The towed system behind `ship` at `times` produced one at a time (strictly
+    /// increasing; e.g. [`crate::scenario::RegularTimes`]), handed to `sink` one
+    /// [`TrackPoint3`] at a time instead of collected (its error ends the run): what
+    /// `simulate` writes as it goes, in memory that does not grow with the span. The points
+    /// are [`CableModel::track`]'s bit for bit; the integrator's counters are returned.
+    pub fn stream(
+        &self,
+        ship: &dyn Trajectory,
+        times: impl IntoIterator<Item = f64>,
+        settings: &IntegratorSettings,
+        mut sink: impl FnMut(TrackPoint3) -> Result<()>,
+    ) -> Result<Stats> {
         match self {
             CableModel::Spatial(m) => {
-                array_track3_with_progress(m, ship, times, settings, Start3::Settled, progress)
+                simulate3_stream(m, ship, times, settings, Start3::Settled, |s| {
+                    let nodes = m.nodes(m.tow_point(&s.ship).0, &s.q);
+                    let pose = m.array_pose(&nodes);
+                    sink(TrackPoint3 {
+                        ship: s.ship,
+                        nodes,
+                        pose,
+                        tow_tension_n: s.tow_tension_n,
+                    })
+                })
             }
-            CableModel::Planar(m) => planar_track3(m, ship, times, settings, progress),
+            CableModel::Planar(m) => {
+                // The tow tension `|R_1|` of one more evaluation of the recursion at each
+                // recorded state; z = 0 everywhere, pitch 0.
+                let mut ws = Workspace::default();
+                let mut acc = vec![0.0; m.len()];
+                simulate_stream(m, ship, times, settings, |s| {
+                    m.accelerations(
+                        s.ship.vel,
+                        s.ship.acc,
+                        &s.theta,
+                        &s.thetadot,
+                        &mut ws,
+                        &mut acc,
+                    );
+                    let tension = m.tow_force(&ws).norm();
+                    let nodes = m.nodes(s.ship.pos, &s.theta);
+                    let pose = m.array_pose(&nodes);
+                    sink(TrackPoint3::lift(s.ship, &nodes, &pose, tension))
+                })
+            }
         }
     }
 }
 
-/// The planar chain's run as an [`ArrayTrack3`]: z = 0 everywhere, pitch 0, and the tow
-/// tension `|R_1|` of one more evaluation of the recursion at each recorded state.
-fn planar_track3(
-    model: &ChainModel,
-    ship: &dyn Trajectory,
-    times: &[f64],
-    settings: &IntegratorSettings,
-    progress: &dyn Fn(f64),
-) -> Result<ArrayTrack3> {
-    let run = simulate_with_progress(model, ship, times, settings, progress)?;
-    let mut ws = Workspace::default();
-    let mut acc = vec![0.0; model.len()];
-    let tension: Vec<f64> = run
-        .samples
-        .iter()
-        .map(|s| {
-            model.accelerations(
-                s.ship.vel,
-                s.ship.acc,
-                &s.theta,
-                &s.thetadot,
-                &mut ws,
-                &mut acc,
-            );
-            model.tow_force(&ws).norm()
-        })
-        .collect();
-    let nodes: Vec<_> = (0..run.samples.len())
-        .map(|i| run.nodes(model, i))
-        .collect();
-    let planar = super::ArrayTrack {
-        times: times.to_vec(),
-        ship: run.samples.iter().map(|s| s.ship).collect(),
-        poses: nodes.iter().map(|n| model.array_pose(n)).collect(),
-        nodes,
-        stats: Some(run.stats),
-    };
-    Ok(ArrayTrack3::from_planar(&planar, &tension))
+/// The towed system at one time, in 3-D: one row of `simulate` ([`CableModel::stream`]).
+#[derive(Debug, Clone)]
+pub struct TrackPoint3 {
+    /// The ship's state (its time is the point's).
+    pub ship: ShipState,
+    /// Node positions `p_0` (tow point) .. `p_N` (tail); z is the depth below the surface
+    /// (positive down).
+    pub nodes: Vec<Vector3<f64>>,
+    /// The array pose.
+    pub pose: ArrayPose3,
+    /// Tow tension, N.
+    pub tow_tension_n: f64,
+}
+
+impl TrackPoint3 {
+    /// A planar point lifted to 3-D: every z 0, pitch 0 (as [`ArrayTrack3::from_planar`]).
+    pub fn lift(
+        ship: ShipState,
+        nodes: &[Vector2<f64>],
+        pose: &ArrayPose,
+        tow_tension_n: f64,
+    ) -> TrackPoint3 {
+        let lift = |p: &Vector2<f64>| Vector3::new(p.x, p.y, 0.0);
+        TrackPoint3 {
+            ship,
+            nodes: nodes.iter().map(lift).collect(),
+            pose: ArrayPose3 {
+                cg: lift(&pose.cg),
+                head: lift(&pose.head),
+                tail: lift(&pose.tail),
+                heading: pose.heading,
+                pitch: 0.0,
+            },
+            tow_tension_n,
+        }
+    }
 }

@@ -225,12 +225,24 @@ fn simulate_from_with_progress(
     y0: &[f64],
     progress: &dyn Fn(f64),
 ) -> Result<CableRun> {
-    let Some(&t0) = times.first() else {
+    if times.is_empty() {
         return Ok(CableRun {
             samples: Vec::new(),
             stats: Stats::default(),
         });
-    };
+    }
+    check_increasing(times)?;
+    let mut samples = Vec::with_capacity(times.len());
+    let stats = stream_from(model, ship, times.iter().copied(), settings, y0, |s| {
+        progress(s.ship.t);
+        samples.push(s);
+        Ok(())
+    })?;
+    Ok(CableRun { samples, stats })
+}
+
+/// The error of output times that do not increase strictly.
+pub(crate) fn check_increasing(times: &[f64]) -> Result<()> {
     if times
         .windows(2)
         .any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
@@ -241,6 +253,41 @@ fn simulate_from_with_progress(
             "output times must increase strictly",
         ));
     }
+    Ok(())
+}
+
+/// [`simulate`] through `times` produced one at a time (strictly increasing; e.g.
+/// [`crate::scenario::RegularTimes`]), handing each sample to `observe` instead of
+/// collecting them (its error ends the run): the memory of a run does not grow with its
+/// length. The samples are [`simulate`]'s bit for bit.
+pub fn simulate_stream(
+    model: &ChainModel,
+    ship: &dyn Trajectory,
+    times: impl IntoIterator<Item = f64>,
+    settings: &IntegratorSettings,
+    observe: impl FnMut(Sample) -> Result<()>,
+) -> Result<Stats> {
+    let mut times = times.into_iter().peekable();
+    let Some(&t0) = times.peek() else {
+        return Ok(Stats::default());
+    };
+    let y0 = straight_initial_state(model, &ship.state(t0));
+    stream_from(model, ship, times, settings, &y0, observe)
+}
+
+/// The integration of [`simulate_stream`] from the state `y0` at the first time.
+fn stream_from(
+    model: &ChainModel,
+    ship: &dyn Trajectory,
+    times: impl IntoIterator<Item = f64>,
+    settings: &IntegratorSettings,
+    y0: &[f64],
+    mut observe: impl FnMut(Sample) -> Result<()>,
+) -> Result<Stats> {
+    let mut times = times.into_iter().peekable();
+    let Some(&t0) = times.peek() else {
+        return Ok(Stats::default());
+    };
     if y0.len() != 2 * model.len() {
         return Err(Error::invalid(
             "simulation",
@@ -255,8 +302,7 @@ fn simulate_from_with_progress(
     }
     let mut sys = ChainSystem::new(model, ship, settings.max_angular_rate);
     let n = model.len();
-    let mut samples = Vec::with_capacity(times.len());
-    let stats = integrate::integrate(
+    integrate::integrate_stream(
         &mut sys,
         t0,
         y0,
@@ -264,13 +310,11 @@ fn simulate_from_with_progress(
         times,
         settings.method,
         |t, y| {
-            samples.push(Sample {
+            observe(Sample {
                 ship: ship.state(t),
                 theta: y[..n].to_vec(),
                 thetadot: y[n..].to_vec(),
-            });
-            progress(t);
+            })
         },
-    )?;
-    Ok(CableRun { samples, stats })
+    )
 }

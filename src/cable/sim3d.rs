@@ -7,7 +7,7 @@ use super::implicit3d::ShiftedSolver3;
 use super::integrate::{self, OdeSystem, Stats};
 use super::sim::IntegratorSettings;
 use super::steady3d::equilibrium;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::ship::{ShipState, Trajectory};
 
 /// A link whose `|cos phi|` falls below this is at its chart's pole (0.057 deg away): the
@@ -221,27 +221,45 @@ pub fn simulate3_with_progress(
     start: Start3,
     progress: &dyn Fn(f64),
 ) -> Result<Cable3Run> {
-    let Some(&t0) = times.first() else {
+    if times.is_empty() {
         return Ok(Cable3Run {
             samples: Vec::new(),
             stats: Stats::default(),
         });
-    };
-    if times
-        .windows(2)
-        .any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
-    {
-        return Err(Error::invalid(
-            "simulation",
-            "times",
-            "output times must increase strictly",
-        ));
     }
+    super::sim::check_increasing(times)?;
+    let mut samples = Vec::with_capacity(times.len());
+    let stats = simulate3_stream(model, ship, times.iter().copied(), settings, start, |s| {
+        progress(s.ship.t);
+        samples.push(s);
+        Ok(())
+    })?;
+    Ok(Cable3Run { samples, stats })
+}
+
+/// [`simulate3`] through `times` produced one at a time (strictly increasing; e.g.
+/// [`crate::scenario::RegularTimes`]), handing each sample, with its tow tension, to
+/// `observe` instead of collecting them (its error ends the run): the memory of a run does
+/// not grow with its length. The samples are [`simulate3`]'s bit for bit.
+pub fn simulate3_stream(
+    model: &Chain3Model,
+    ship: &dyn Trajectory,
+    times: impl IntoIterator<Item = f64>,
+    settings: &IntegratorSettings,
+    start: Start3,
+    mut observe: impl FnMut(Sample3) -> Result<()>,
+) -> Result<Stats> {
+    let mut times = times.into_iter().peekable();
+    let Some(&t0) = times.peek() else {
+        return Ok(Stats::default());
+    };
     let y0 = initial_state3(model, &ship.state(t0), start)?;
     let mut sys = Chain3System::new(model, ship, settings.max_angular_rate);
     let n = model.len();
-    let mut raw: Vec<(f64, Vec<f64>)> = Vec::with_capacity(times.len());
-    let stats = integrate::integrate(
+    // Tow tension of each sample: one more evaluation at the recorded state.
+    let mut ws = Workspace3::default();
+    let mut acc = vec![0.0; 2 * n];
+    integrate::integrate_stream(
         &mut sys,
         t0,
         &y0,
@@ -249,28 +267,17 @@ pub fn simulate3_with_progress(
         times,
         settings.method,
         |t, y| {
-            raw.push((t, y.to_vec()));
-            progress(t);
-        },
-    )?;
-    // Tow tension of each sample: one more evaluation at the recorded state.
-    let mut ws = Workspace3::default();
-    let mut acc = vec![0.0; 2 * n];
-    let samples = raw
-        .into_iter()
-        .map(|(t, y)| {
             let st = ship.state(t);
             let (_, vel, a) = model.tow_point(&st);
             model.accelerations(vel, a, &y[..2 * n], &y[2 * n..], &mut ws, &mut acc);
-            Sample3 {
+            observe(Sample3 {
                 ship: st,
                 q: y[..2 * n].to_vec(),
                 qdot: y[2 * n..].to_vec(),
                 tow_tension_n: ws.tow_force().norm(),
-            }
-        })
-        .collect();
-    Ok(Cable3Run { samples, stats })
+            })
+        },
+    )
 }
 
 /// The towed system in 3-D at a list of times: what `simulate` output and the trackers

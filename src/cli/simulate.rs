@@ -135,21 +135,42 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<()> {
     let cable_model = sc.cable_model()?;
     let model = cable_model.planar();
     let ship = sc.trajectory()?;
-    let times = sc.try_output_times()?;
+    // The rows are written as the model reaches each output time (the times themselves
+    // are produced one at a time): memory does not grow with the span.
+    let times = sc.output_times();
     let settings = sc.integrator_settings();
-    let track = match kind {
-        TowModel::Cable => {
-            let tick = |t: f64| bar.set(t as u64);
-            cable_model.track_with_progress(ship.as_ref(), &times, &settings, &tick)?
-        }
+    let mut out = a.out.stream()?;
+    out.buf().push_str(&report::simulate_header(if a.nodes {
+        model.len() + 1
+    } else {
+        0
+    }));
+    let mut rows: u64 = 0;
+    let mut write = |p: cable::TrackPoint3| -> towed_tma::Result<()> {
+        let nodes: &[_] = if a.nodes { &p.nodes } else { &[] };
+        report::simulate_row(
+            out.buf(),
+            p.ship.t,
+            &p.ship,
+            &p.pose,
+            p.tow_tension_n,
+            nodes,
+        );
+        rows += 1;
+        bar.set(p.ship.t as u64);
+        out.flush_some()
+    };
+    let stats = match kind {
+        TowModel::Cable => Some(cable_model.stream(ship.as_ref(), times, &settings, &mut write)?),
         TowModel::Wake => {
-            let w = cable::array_track(model, ship.as_ref(), &times, kind, &settings)?;
-            cable::ArrayTrack3::from_planar(&w, &vec![0.0; times.len()])
+            for t in times {
+                write(cable::wake_point(model, ship.as_ref(), t))?;
+            }
+            None
         }
     };
     bar.finish();
-    let csv = report::simulate_csv(&track, a.nodes);
-    a.out.write(&csv)?;
+    out.finish()?;
     let links: Vec<String> = model
         .sections()
         .iter()
@@ -179,8 +200,7 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<()> {
             .join("/"),
         model.quadrature_points(),
     );
-    if kind == TowModel::Cable {
-        let st = track.stats;
+    if let Some(st) = stats {
         note.push_str(&format!(
             ", {} integrator: {} steps ({} rejected), {} evaluations",
             sc.integrator.method_for(cable_model.dimensions()).name(),
@@ -190,7 +210,7 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<()> {
         ));
     }
     if !a.out.is_stdout() {
-        note.push_str(&format!("; wrote {} rows to {}", times.len(), a.out.out));
+        note.push_str(&format!("; wrote {rows} rows to {}", a.out.out));
     }
     eprintln!("{note}");
     Ok(())

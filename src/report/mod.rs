@@ -8,9 +8,12 @@ pub use steady3::steady3_table;
 
 use std::fmt::Write as _;
 
+use nalgebra::Vector3;
+
 use crate::cable::steady::SteadyState;
-use crate::cable::{ArrayTrack3, ChainModel};
+use crate::cable::{ArrayPose3, ArrayTrack3, ChainModel};
 use crate::csvio::fmt_f64;
+use crate::ship::ShipState;
 use crate::units;
 
 /// The contract columns of `simulate`'s CSV, in order.
@@ -41,52 +44,72 @@ pub const SIMULATE_COLUMNS: [&str; 16] = [
 /// `node_K_x_m,node_K_y_m,node_K_z_m` (K = 0 is the tow point). A planar track has z = 0
 /// and pitch 0.
 pub fn simulate_csv(track: &ArrayTrack3, nodes: bool) -> String {
-    let mut out = String::new();
-    out.push_str(&SIMULATE_COLUMNS.join(","));
     let nn = track.nodes.first().map_or(0, Vec::len);
-    if nodes {
-        for k in 0..nn {
-            let _ = write!(out, ",node_{k}_x_m,node_{k}_y_m,node_{k}_z_m");
-        }
-    }
-    out.push('\n');
+    let mut out = simulate_header(if nodes { nn } else { 0 });
     for (i, &t) in track.times.iter().enumerate() {
-        let s = &track.ship[i];
-        let p = &track.poses[i];
-        let vals = [
+        simulate_row(
+            &mut out,
             t,
-            s.pos.x,
-            s.pos.y,
-            s.course_deg(),
-            p.cg.x,
-            p.cg.y,
-            units::math_rad_to_nautical_deg(p.heading),
-            p.head.x,
-            p.head.y,
-            p.tail.x,
-            p.tail.y,
-            p.cg.z,
-            p.head.z,
-            p.tail.z,
+            &track.ship[i],
+            &track.poses[i],
             track.tow_tension_n[i],
-            p.pitch.to_degrees(),
-        ];
-        let row: Vec<String> = vals.iter().map(|v| fmt_f64(round_mm(*v))).collect();
-        out.push_str(&row.join(","));
-        if nodes {
-            for n in &track.nodes[i] {
-                let _ = write!(
-                    out,
-                    ",{},{},{}",
-                    fmt_f64(round_mm(n.x)),
-                    fmt_f64(round_mm(n.y)),
-                    fmt_f64(round_mm(n.z))
-                );
-            }
-        }
-        out.push('\n');
+            if nodes { &track.nodes[i] } else { &[] },
+        );
     }
     out
+}
+
+/// The header line of [`simulate_csv`] with the columns of `nodes` nodes (0: none).
+pub fn simulate_header(nodes: usize) -> String {
+    let mut out = SIMULATE_COLUMNS.join(",");
+    for k in 0..nodes {
+        let _ = write!(out, ",node_{k}_x_m,node_{k}_y_m,node_{k}_z_m");
+    }
+    out.push('\n');
+    out
+}
+
+/// One row of [`simulate_csv`] appended to `out`: time `t`, the ship, the array pose, the
+/// tow tension and the positions of `nodes` (empty: no node columns). What `simulate`
+/// writes as the cable model reaches each time ([`crate::cable::CableModel::stream`]).
+pub fn simulate_row(
+    out: &mut String,
+    t: f64,
+    s: &ShipState,
+    p: &ArrayPose3,
+    tow_tension_n: f64,
+    nodes: &[Vector3<f64>],
+) {
+    let vals = [
+        t,
+        s.pos.x,
+        s.pos.y,
+        s.course_deg(),
+        p.cg.x,
+        p.cg.y,
+        units::math_rad_to_nautical_deg(p.heading),
+        p.head.x,
+        p.head.y,
+        p.tail.x,
+        p.tail.y,
+        p.cg.z,
+        p.head.z,
+        p.tail.z,
+        tow_tension_n,
+        p.pitch.to_degrees(),
+    ];
+    let row: Vec<String> = vals.iter().map(|v| fmt_f64(round_mm(*v))).collect();
+    out.push_str(&row.join(","));
+    for n in nodes {
+        let _ = write!(
+            out,
+            ",{},{},{}",
+            fmt_f64(round_mm(n.x)),
+            fmt_f64(round_mm(n.y)),
+            fmt_f64(round_mm(n.z))
+        );
+    }
+    out.push('\n');
 }
 
 /// Rounds to 1e-6 (micrometres, micro-degrees): far below any physical accuracy, and it keeps

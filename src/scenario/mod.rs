@@ -139,7 +139,7 @@ pub use overrides::Overrides;
 pub use planner::{Criterion, PlannerSpec, convex_polygon_orientation};
 pub use sensor::{ConeNoiseLaw, LineArraySettings, MeasurementKind, SensorMount, SensorSpec};
 pub use ship::{BeyondTrack, Leg, LegSpec, ResolvedLeg, ShipSpec, TurnDirection, resolve_legs};
-pub use simulation::{SimulationSpec, regular_times, try_regular_times};
+pub use simulation::{RegularTimes, SimulationSpec, regular_times, try_regular_times};
 pub use spread::TruthSpreadSpec;
 pub use target::TargetSpec;
 pub use tracker::{PriorMeans, SigmaPointsSpec, TrackerCableSpec, TrackerSpec, UkfSpec};

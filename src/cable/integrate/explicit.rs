@@ -73,14 +73,14 @@ pub(super) fn adaptive<S: OdeSystem>(
     sys: &mut S,
     y: &mut Vec<f64>,
     mut t: f64,
-    stops: &[(f64, bool)],
+    stops: impl Iterator<Item = Result<(f64, bool)>>,
     breakpoints: &[f64],
     pair: Pair,
     rel_tol: f64,
     abs_tol: f64,
     max_step: f64,
     stats: &mut Stats,
-    observe: &mut impl FnMut(f64, &[f64]),
+    observe: &mut impl FnMut(f64, &[f64]) -> Result<()>,
 ) -> Result<()> {
     let n = y.len();
     let mut ws = DopriWork::new(n);
@@ -89,10 +89,11 @@ pub(super) fn adaptive<S: OdeSystem>(
     let mut fsal_valid = false;
     let mut err_old = 1.0f64;
     let (alpha, beta) = (0.7 / pair.k(), 0.4 / pair.k());
-    for &(stop, is_output) in stops {
+    for stop in stops {
+        let (stop, is_output) = stop?;
         if stop <= t {
             if is_output && stop == t {
-                observe(t, y);
+                observe(t, y)?;
             }
             continue;
         }
@@ -155,7 +156,7 @@ pub(super) fn adaptive<S: OdeSystem>(
             }
         }
         if is_output {
-            observe(t, y);
+            observe(t, y)?;
         }
         // A breakpoint ends the piece: re-evaluate the derivative with the next formula.
         if !is_output || breakpoints.contains(&stop) {

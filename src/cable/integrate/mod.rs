@@ -141,10 +141,6 @@ pub fn integrate<S: OdeSystem>(
     method: Method,
     mut observe: impl FnMut(f64, &[f64]),
 ) -> Result<Stats> {
-    let n = sys.dim();
-    assert_eq!(y0.len(), n, "initial state dimension");
-    let mut y = y0.to_vec();
-    let mut stats = Stats::default();
     let t_end = outputs.last().copied().unwrap_or(t0);
     // Stops: outputs and breakpoints inside (t0, t_end], merged.
     let mut stops: Vec<(f64, bool)> = outputs.iter().map(|&t| (t, true)).collect();
@@ -155,15 +151,104 @@ pub fn integrate<S: OdeSystem>(
             .map(|&b| (b, false)),
     );
     stops.sort_by(|a, b| a.0.total_cmp(&b.0));
+    drive(
+        sys,
+        t0,
+        y0,
+        breakpoints,
+        stops.into_iter().map(Ok),
+        method,
+        &mut |t, y| {
+            observe(t, y);
+            Ok(())
+        },
+    )
+}
+
+/// [`integrate`] through `outputs` produced one at a time (strictly increasing, >= t0),
+/// so that no list of them, of the stops or of the states is ever held: `observe(t, y)`
+/// at each, its error ending the integration. The stops are the same as [`integrate`]'s
+/// (the outputs and the breakpoints inside `(t0, last output)`, merged with an output
+/// before a breakpoint at the same time), so the states are bit for bit the same. An
+/// output not after the one before is an input error.
+pub fn integrate_stream<S: OdeSystem>(
+    sys: &mut S,
+    t0: f64,
+    y0: &[f64],
+    breakpoints: &[f64],
+    outputs: impl Iterator<Item = f64>,
+    method: Method,
+    mut observe: impl FnMut(f64, &[f64]) -> Result<()>,
+) -> Result<Stats> {
+    let first = breakpoints.partition_point(|&b| b <= t0);
+    let stops = Stops {
+        outputs: outputs.peekable(),
+        breakpoints: &breakpoints[first..],
+        last: None,
+    };
+    drive(sys, t0, y0, breakpoints, stops, method, &mut observe)
+}
+
+/// The stops of [`integrate_stream`]: the outputs and the (sorted) breakpoints after `t0`,
+/// merged lazily; it ends with the last output.
+struct Stops<'a, I: Iterator<Item = f64>> {
+    outputs: std::iter::Peekable<I>,
+    breakpoints: &'a [f64],
+    last: Option<f64>,
+}
+
+impl<I: Iterator<Item = f64>> Iterator for Stops<'_, I> {
+    type Item = Result<(f64, bool)>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        let o = *self.outputs.peek()?;
+        if let Some((&b, rest)) = self.breakpoints.split_first() {
+            if b.total_cmp(&o) == std::cmp::Ordering::Less {
+                self.breakpoints = rest;
+                return Some(Ok((b, false)));
+            }
+        }
+        self.outputs.next();
+        let after = self
+            .last
+            .is_none_or(|l| o.partial_cmp(&l) == Some(std::cmp::Ordering::Greater));
+        if !after || o.is_nan() {
+            return Some(Err(Error::invalid(
+                "simulation",
+                "times",
+                "output times must increase strictly",
+            )));
+        }
+        self.last = Some(o);
+        Some(Ok((o, true)))
+    }
+}
+
+/// The integration through `stops` (time, is an output), shared by [`integrate`] and
+/// [`integrate_stream`].
+fn drive<S: OdeSystem>(
+    sys: &mut S,
+    t0: f64,
+    y0: &[f64],
+    breakpoints: &[f64],
+    stops: impl Iterator<Item = Result<(f64, bool)>>,
+    method: Method,
+    observe: &mut impl FnMut(f64, &[f64]) -> Result<()>,
+) -> Result<Stats> {
+    let n = sys.dim();
+    assert_eq!(y0.len(), n, "initial state dimension");
+    let mut y = y0.to_vec();
+    let mut stats = Stats::default();
     let piece_of = |t: f64| breakpoints.partition_point(|&b| b <= t);
     let mut t = t0;
     match method {
         Method::Rk4 { dt } => {
             let mut ws = Rk4Work::new(n);
-            for &(stop, is_output) in &stops {
+            for stop in stops {
+                let (stop, is_output) = stop?;
                 if stop <= t {
                     if is_output && stop == t {
-                        observe(t, &y);
+                        observe(t, &y)?;
                     }
                     continue;
                 }
@@ -189,7 +274,7 @@ pub fn integrate<S: OdeSystem>(
                 }
                 t = stop;
                 if is_output {
-                    observe(t, &y);
+                    observe(t, &y)?;
                 }
             }
         }
@@ -211,14 +296,14 @@ pub fn integrate<S: OdeSystem>(
                 sys,
                 &mut y,
                 t,
-                &stops,
+                stops,
                 breakpoints,
                 pair,
                 rel_tol,
                 abs_tol,
                 max_step,
                 &mut stats,
-                &mut observe,
+                observe,
             )?
         }
         Method::Implicit {
@@ -237,13 +322,13 @@ pub fn integrate<S: OdeSystem>(
                 sys,
                 &mut y,
                 t,
-                &stops,
+                stops,
                 breakpoints,
                 rel_tol,
                 abs_tol,
                 max_step,
                 &mut stats,
-                &mut observe,
+                observe,
             )?
         }
     }
@@ -361,6 +446,81 @@ mod tests {
             };
             let order = (err(0.02) / err(0.01)).log2();
             assert!((order - 2.0).abs() < 0.15, "jscale {jscale}: order {order}");
+        }
+    }
+
+    /// The stream of outputs (lazy stops) gives the slice's states bit for bit, with
+    /// breakpoints between, on and after the outputs, for every method; a decreasing output
+    /// is an error.
+    #[test]
+    fn streamed_outputs_give_the_same_states() {
+        let outs = [0.0, 0.7, 2.0, 2.5, 4.0];
+        let bps = [-1.0, 0.0, 0.5, 2.0, 3.0, 4.0, 9.0];
+        let tol = 1e-8;
+        for method in [
+            Method::Rk4 { dt: 0.1 },
+            Method::Adaptive {
+                rel_tol: tol,
+                abs_tol: tol,
+                max_step: 0.3,
+            },
+            Method::Dopri5 {
+                rel_tol: tol,
+                abs_tol: tol,
+                max_step: 0.3,
+            },
+            Method::Implicit {
+                rel_tol: tol,
+                abs_tol: tol,
+                max_step: 0.3,
+            },
+        ] {
+            let mut sys = Osc {
+                jscale: 1.0,
+                hg: 0.0,
+            };
+            let mut a = Vec::new();
+            let sa = integrate(&mut sys, 0.0, &[1.0, 0.0], &bps, &outs, method, |t, y| {
+                a.push((t.to_bits(), y[0].to_bits(), y[1].to_bits()));
+            })
+            .unwrap();
+            let mut b = Vec::new();
+            let mut sys = Osc {
+                jscale: 1.0,
+                hg: 0.0,
+            };
+            let sb = integrate_stream(
+                &mut sys,
+                0.0,
+                &[1.0, 0.0],
+                &bps,
+                outs.iter().copied(),
+                method,
+                |t, y| {
+                    b.push((t.to_bits(), y[0].to_bits(), y[1].to_bits()));
+                    Ok(())
+                },
+            )
+            .unwrap();
+            assert_eq!(a, b, "{method:?}");
+            assert_eq!(sa, sb, "{method:?}");
+            assert_eq!(a.len(), outs.len());
+            let mut sys = Osc {
+                jscale: 1.0,
+                hg: 0.0,
+            };
+            let back = [0.0, 1.0, 0.5];
+            let e = integrate_stream(
+                &mut sys,
+                0.0,
+                &[1.0, 0.0],
+                &bps,
+                back.iter().copied(),
+                method,
+                |_, _| Ok(()),
+            )
+            .unwrap_err();
+            assert!(e.is_input(), "{e}");
         }
     }
 

@@ -13,13 +13,13 @@ pub(super) fn rosenbrock<S: OdeSystem>(
     sys: &mut S,
     y: &mut Vec<f64>,
     mut t: f64,
-    stops: &[(f64, bool)],
+    stops: impl Iterator<Item = Result<(f64, bool)>>,
     breakpoints: &[f64],
     rel_tol: f64,
     abs_tol: f64,
     max_step: f64,
     stats: &mut Stats,
-    observe: &mut impl FnMut(f64, &[f64]),
+    observe: &mut impl FnMut(f64, &[f64]) -> Result<()>,
 ) -> Result<()> {
     const GAMMA: f64 = 1.0 + std::f64::consts::FRAC_1_SQRT_2;
     let n = y.len();
@@ -29,10 +29,11 @@ pub(super) fn rosenbrock<S: OdeSystem>(
     let (mut tmp, mut ynew) = (vec![0.0; n], vec![0.0; n]);
     let mut h = (max_step * 0.01).min(1.0);
     let mut linearized = false;
-    for &(stop, is_output) in stops {
+    for stop in stops {
+        let (stop, is_output) = stop?;
         if stop <= t {
             if is_output && stop == t {
-                observe(t, y);
+                observe(t, y)?;
             }
             continue;
         }
@@ -91,7 +92,7 @@ pub(super) fn rosenbrock<S: OdeSystem>(
             }
         }
         if is_output {
-            observe(t, y);
+            observe(t, y)?;
         }
     }
     Ok(())
