@@ -24,7 +24,7 @@ pub const ALLOW_FLAG: &str = "--allow-large";
 pub const LINK_STEPS: f64 = 1e10;
 
 /// Output: values written (rows x columns). The embedded `simulate` writes about 2e3; 1e8
-/// is about 1.5 GB of CSV text, held in memory to be written whole.
+/// is about 1.5 GB of CSV text (written as it goes, to a temporary file renamed at the end).
 pub const OUTPUT_VALUES: f64 = 1e8;
 
 /// Monte Carlo: filter updates (runs x samples x filters x sensor models, twice with
@@ -38,6 +38,34 @@ pub const PARTICLES: f64 = 1e7;
 /// Particle filter: particle updates over a study (runs x samples x sensor models x
 /// particles). 100,000 runs of the default pf need 3.7e10.
 pub const PARTICLE_UPDATES: f64 = 1e12;
+
+/// Input files read whole into memory (a bearings or cones file, a study's CSVs): bytes.
+/// A bearings file of the embedded scenario is about 10 kB, a study's per_step.csv tens of
+/// kB; 1e9 bytes is some 25 million bearings.
+pub const INPUT_BYTES: f64 = 1e9;
+
+/// The size of the input file `path` (`what`, e.g. `"track --bearings"`) against
+/// [`INPUT_BYTES`]; `None` when its size cannot be read (its reader then says why).
+pub fn input_file(path: &std::path::Path, what: &str) -> Option<Estimate> {
+    let len = std::fs::metadata(path).ok()?.len() as f64;
+    Some(Estimate {
+        what: format!("{what}: {}", path.display()),
+        unit: "bytes",
+        value: len,
+        limit: INPUT_BYTES,
+        how: format!(
+            "the file's size, read whole into memory: {} bytes",
+            num(len)
+        ),
+        slip: "is it the file meant? (a bearings file of the embedded scenario is about 10 kB)"
+            .to_string(),
+    })
+}
+
+/// The fraction of its limit beyond which an estimate is a long job, worth a progress
+/// display ([`Estimate::is_long`]): 1e7 link-steps or filter updates, some seconds of one
+/// core (the shipped scenarios' commands are below it).
+pub const LONG_FRACTION: f64 = 1e-3;
 
 /// One estimated size of a job against its limit.
 #[derive(Debug, Clone, PartialEq)]
@@ -61,6 +89,12 @@ impl Estimate {
     /// Whether the estimate is over its limit (a NaN estimate is).
     pub fn exceeds(&self) -> bool {
         self.value.is_nan() || self.value > self.limit
+    }
+
+    /// Whether the job is long enough for a progress display: beyond [`LONG_FRACTION`] of
+    /// its limit (NaN counts as long).
+    pub fn is_long(&self) -> bool {
+        self.value.is_nan() || self.value > LONG_FRACTION * self.limit
     }
 
     /// The one-line description: estimate, how, limit.
@@ -148,6 +182,13 @@ mod tests {
         }
         assert_eq!(check(&[est(11.0)], true).unwrap().len(), 1);
         assert!(est(f64::NAN).exceeds() && est(f64::INFINITY).exceeds());
+    }
+
+    #[test]
+    fn a_long_job_is_a_thousandth_of_its_limit() {
+        assert!(!est(0.01).is_long());
+        assert!(est(0.011).is_long());
+        assert!(est(f64::NAN).is_long());
     }
 
     #[test]

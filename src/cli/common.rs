@@ -81,6 +81,76 @@ impl CsvOutArg {
     }
 }
 
+impl CsvOutArg {
+    /// Opens the output for writing as it goes, still whole or not at all
+    /// ([`CsvStream`]).
+    pub fn stream(&self) -> anyhow::Result<CsvStream> {
+        if self.is_stdout() {
+            // Standard output cannot be taken back: spool to a temporary file, copied out
+            // at the end.
+            let spool =
+                std::env::temp_dir().join(format!("towed-tma-stdout-{}.csv", std::process::id()));
+            Ok(CsvStream {
+                file: csvio::AtomicFile::create(&spool)?,
+                spool: Some(spool),
+                buf: String::new(),
+            })
+        } else {
+            Ok(CsvStream {
+                file: csvio::AtomicFile::create(Path::new(&self.out))?,
+                spool: None,
+                buf: String::new(),
+            })
+        }
+    }
+}
+
+/// Output written as it goes (rows of a long `simulate`) and still whole or not at all: to
+/// a temporary file renamed over the output by [`CsvStream::finish`], or for standard
+/// output spooled to a temporary file that `finish` copies out; dropped unfinished (an
+/// error on the way), nothing is written and the temporary file is removed. Memory does
+/// not grow with the output.
+pub struct CsvStream {
+    file: csvio::AtomicFile,
+    /// The spool file of standard output.
+    spool: Option<PathBuf>,
+    /// Text not yet handed to the file.
+    buf: String,
+}
+
+impl CsvStream {
+    /// The text buffer to append to; [`CsvStream::flush_some`] hands it on.
+    pub fn buf(&mut self) -> &mut String {
+        &mut self.buf
+    }
+
+    /// Hands the buffer to the file once it holds 64 KiB or more.
+    pub fn flush_some(&mut self) -> towed_tma::Result<()> {
+        if self.buf.len() >= 1 << 16 {
+            self.file.write(self.buf.as_bytes())?;
+            self.buf.clear();
+        }
+        Ok(())
+    }
+
+    /// Writes the rest and commits the output.
+    pub fn finish(mut self) -> anyhow::Result<()> {
+        self.file.write(self.buf.as_bytes())?;
+        self.file.commit()?;
+        if let Some(spool) = &self.spool {
+            let copied = (|| -> std::io::Result<()> {
+                let mut f = std::fs::File::open(spool)?;
+                let mut so = std::io::stdout().lock();
+                std::io::copy(&mut f, &mut so)?;
+                so.flush()
+            })();
+            let _ = std::fs::remove_file(spool);
+            copied.context("writing to standard output")?;
+        }
+        Ok(())
+    }
+}
+
 /// The default filter of `track`, `plan` and `plot engagement --sensor`: the best one of the
 /// README's main table (the Gaussian-sum cubature filter).
 pub const DEFAULT_FILTER: &str = "gsckf";
@@ -239,8 +309,8 @@ pub fn exit_code(result: anyhow::Result<()>) -> ExitCode {
 #[derive(Args, Debug, Clone, Copy)]
 pub struct LargeArg {
     /// Run even when the estimated work (cable link-steps, output values, filter updates,
-    /// particles) is beyond its limit; without it such a job is refused at once, with the
-    /// estimate, the limit and the likely unit slip.
+    /// particles, bytes of an input file) is beyond its limit; without it such a job is
+    /// refused at once, with the estimate, the limit and the likely unit slip.
     #[arg(long)]
     pub allow_large: bool,
 }
@@ -336,5 +406,78 @@ impl Progress {
     /// Clears the bar.
     pub fn finish(&self) {
         self.bar.finish_and_clear();
+    }
+}
+
+/// `--quiet`: no progress display.
+#[derive(Args, Debug, Clone, Copy)]
+pub struct QuietArg {
+    /// No progress bar (shown on a terminal when the estimated work is long).
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// The progress of a command whose long work is a few library calls (the engagement's
+/// cable integration, a run's tracker, a plan): [`Progress`] over its named stages, shown
+/// only when one of its `estimates` is long ([`Estimate::is_long`]) or beyond its limit
+/// (`large`), under [`Progress`]'s rules (a bar on a terminal unless `quiet`; plain lines,
+/// one a stage, for a job allowed past its limit). Nothing of it goes to standard output.
+pub struct Stages {
+    progress: Option<Progress>,
+    names: Vec<&'static str>,
+}
+
+impl Stages {
+    /// The stages `names` of `command`.
+    pub fn new(
+        command: &str,
+        quiet: bool,
+        large: bool,
+        estimates: &[Estimate],
+        names: &[&'static str],
+    ) -> Stages {
+        let long = large || estimates.iter().any(Estimate::is_long);
+        let progress = long.then(|| {
+            let p = Progress::new(command, quiet, large, names.len() as u64, "stages");
+            p.bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{bar:40} {pos}/{len} stages, {elapsed} elapsed: {msg}",
+                )
+                .expect("valid template"),
+            );
+            p
+        });
+        let s = Stages {
+            progress,
+            names: names.to_vec(),
+        };
+        s.start(0);
+        s
+    }
+
+    /// Stage `i` (0-based) starts: the bar shows its name, `i` stages done.
+    pub fn start(&self, i: usize) {
+        let Some(p) = &self.progress else {
+            return;
+        };
+        let name = self.names.get(i).copied().unwrap_or("");
+        p.bar.set_message(name);
+        p.bar.set_position(i as u64);
+        if let Some(pl) = &p.plain {
+            eprintln!(
+                "{}: stage {}/{} ({name}), {:.0} s elapsed",
+                pl.command,
+                i + 1,
+                pl.len,
+                pl.start.elapsed().as_secs_f64()
+            );
+        }
+    }
+
+    /// Clears the bar.
+    pub fn finish(&self) {
+        if let Some(p) = &self.progress {
+            p.finish();
+        }
     }
 }

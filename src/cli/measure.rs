@@ -6,7 +6,7 @@ use clap::Args;
 use towed_tma::engagement::Engagement;
 use towed_tma::recorded;
 
-use super::common::{CsvOutArg, LargeArg, ScenarioArg};
+use super::common::{CsvOutArg, LargeArg, QuietArg, ScenarioArg, Stages};
 
 /// The flags of `measure`.
 #[derive(Args, Debug)]
@@ -26,21 +26,33 @@ pub struct MeasureArgs {
     out: CsvOutArg,
     #[command(flatten)]
     large: LargeArg,
+    #[command(flatten)]
+    quiet: QuietArg,
 }
 
 /// Runs `measure`: draws run `--run` of seed `--seed` and writes its CSV to --out.
 pub fn run(a: &MeasureArgs) -> anyhow::Result<()> {
     let sc = a.scenario.load()?;
     super::common::warn_simulation_track_extension(&sc)?;
-    a.large.check("measure", &sc.engagement_work())?;
+    let work = sc.engagement_work();
+    let large = a.large.check("measure", &work)?;
+    let stages = Stages::new(
+        "measure",
+        a.quiet.quiet,
+        large,
+        &work,
+        &["the engagement (cable integration)", "the run", "the CSV"],
+    );
     let e = Engagement::from_scenario(&sc)?;
+    stages.start(1);
     let draw = e.draw_run(a.seed, a.run)?;
-    if e.line_array.is_some() {
+    stages.start(2);
+    let csv = if e.line_array.is_some() {
         // A line array measures conical angles (docs/tracking.md, *Towed line arrays*).
-        return a
-            .out
-            .write(&recorded::measure_cones_csv(&e, &draw, a.with_sensor)?);
-    }
-    a.out
-        .write(&recorded::measure_csv(&e, &draw, a.with_sensor))
+        recorded::measure_cones_csv(&e, &draw, a.with_sensor)?
+    } else {
+        recorded::measure_csv(&e, &draw, a.with_sensor)
+    };
+    stages.finish();
+    a.out.write(&csv)
 }

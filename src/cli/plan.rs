@@ -11,7 +11,8 @@ use towed_tma::ship::TurnDirection;
 use towed_tma::{csvio, units};
 
 use super::common::{
-    LargeArg, ModelArg, ParticlesArg, ScenarioArg, nonneg_f64, positive_f64, tracker_name,
+    LargeArg, ModelArg, ParticlesArg, QuietArg, ScenarioArg, Stages, nonneg_f64, positive_f64,
+    tracker_name,
 };
 
 /// The flags of `plan`; the ones with no default replace the scenario's `[planner]` values.
@@ -50,6 +51,8 @@ pub struct PlanArgs {
     large: LargeArg,
     #[command(flatten)]
     particles: ParticlesArg,
+    #[command(flatten)]
+    quiet: QuietArg,
 }
 
 /// `--criterion`.
@@ -93,18 +96,34 @@ pub fn run(a: &PlanArgs) -> anyhow::Result<()> {
     let samples = sc.sensor.as_ref().map_or(0.0, |s| s.samples as f64);
     let mut work = sc.engagement_work();
     work.extend(registry::tracker_work(&sc, &[&a.filter], samples));
-    a.large.check("plan", &work)?;
+    let large = a.large.check("plan", &work)?;
+    let stages = Stages::new(
+        "plan",
+        a.quiet.quiet,
+        large,
+        &work,
+        &[
+            "the planner",
+            "the engagement (cable integration)",
+            "the run and its estimate",
+            "the plan",
+        ],
+    );
     let sensor = a.sensor.model();
     let planner = Planner::from_scenario(&sc)?;
+    stages.start(1);
     let e = Engagement::from_scenario(&sc)?;
+    stages.start(2);
     let draw = e.draw_run(a.seed, a.run)?;
     let t_d = spec.decision_time_s;
     let est = e.estimate_at(&draw, e.builtin(&a.filter)?, sensor, t_d)?;
+    stages.start(3);
     let decision = planner.plan(&Estimate {
         time_s: t_d,
         mean: est.mean,
         cov: est.cov,
     })?;
+    stages.finish();
     let k_d = e
         .times
         .partition_point(|&t| t <= t_d + 1e-9)

@@ -10,7 +10,8 @@ use towed_tma::sensor::{self, SensorModel};
 use towed_tma::tracking::Tracker;
 
 use super::common::{
-    LargeArg, ParticlesArg, ScenarioArg, nonneg_f64, note_wrote, positive_f64, tracker_list_help,
+    LargeArg, ParticlesArg, QuietArg, ScenarioArg, Stages, nonneg_f64, note_wrote, positive_f64,
+    tracker_list_help,
 };
 
 /// The pictures `plot` draws.
@@ -59,6 +60,8 @@ pub struct PlotEngagementArgs {
     large: LargeArg,
     #[command(flatten)]
     particles: ParticlesArg,
+    #[command(flatten)]
+    quiet: QuietArg,
 }
 
 /// The flags of `plot study`.
@@ -69,6 +72,8 @@ pub struct PlotStudyArgs {
     /// Output SVG file (default: DIR/study.svg).
     #[arg(long, value_name = "FILE.svg")]
     out: Option<PathBuf>,
+    #[command(flatten)]
+    large: LargeArg,
 }
 
 /// Runs `plot engagement` or `plot study`.
@@ -76,6 +81,12 @@ pub fn run(c: &PlotCommand) -> anyhow::Result<()> {
     match c {
         PlotCommand::Engagement(a) => engagement(a),
         PlotCommand::Study(a) => {
+            // The study's CSVs are read whole: their sizes first.
+            let sizes: Vec<_> = ["per_step.csv", "summary.csv"]
+                .iter()
+                .filter_map(|f| towed_tma::limits::input_file(&a.dir.join(f), "plot study"))
+                .collect();
+            a.large.check("plot study", &sizes)?;
             let out = plot::plot_study(&a.dir, a.out.as_deref())?;
             note_wrote("plot study", &out);
             Ok(())
@@ -126,8 +137,20 @@ fn engagement(a: &PlotEngagementArgs) -> anyhow::Result<()> {
         let n = sensors.as_ref().map_or(1, Vec::len) as f64;
         work.extend(registry::tracker_work(&sc, f, samples * n));
     }
-    a.large.check("plot engagement", &work)?;
+    let large = a.large.check("plot engagement", &work)?;
+    let stages = Stages::new(
+        "plot engagement",
+        a.quiet.quiet,
+        large,
+        &work,
+        &[
+            "the picture's engagement (cable integration)",
+            "the run's estimates",
+            "the SVG",
+        ],
+    );
     let mut e = plot::Engagement::from_scenario(&sc, &opts)?;
+    stages.start(1);
     if let Some(filters) = filters {
         let sensors = sensors.unwrap_or(vec![SensorModel::Cable]);
         let trackers = filters
@@ -141,7 +164,10 @@ fn engagement(a: &PlotEngagementArgs) -> anyhow::Result<()> {
         e.estimates = run.series;
         e.ghosts = run.ghosts;
     }
-    plot::write_svg(&a.out, &e.to_svg()?)?;
+    stages.start(2);
+    let svg = e.to_svg()?;
+    stages.finish();
+    plot::write_svg(&a.out, &svg)?;
     note_wrote("plot engagement", &a.out);
     Ok(())
 }

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use towed_tma::engagement::registry;
+use towed_tma::limits;
 use towed_tma::recorded::{self, RecordedBearings, SensorChoice, plausibility};
 use towed_tma::scenario::Scenario;
 use towed_tma::sensor::SensorModel;
@@ -12,7 +13,8 @@ use towed_tma::sensor::SensorModel;
 use towed_tma::tracking::RunStream;
 
 use super::common::{
-    CsvOutArg, DEFAULT_FILTER, LargeArg, ParticlesArg, ScenarioArg, SensorArg, tracker_name,
+    CsvOutArg, DEFAULT_FILTER, LargeArg, ParticlesArg, QuietArg, ScenarioArg, SensorArg, Stages,
+    tracker_name,
 };
 use super::track_checks;
 use super::track_tuning::TuningArgs;
@@ -64,6 +66,8 @@ pub struct TrackArgs {
     out: CsvOutArg,
     #[command(flatten)]
     large: LargeArg,
+    #[command(flatten)]
+    quiet: QuietArg,
 }
 
 /// Runs `track`: reads --bearings, runs the filter and writes the estimates to --out.
@@ -94,6 +98,8 @@ pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
     };
     let filter = a.filter.as_deref().unwrap_or(DEFAULT_FILTER);
     a.particles.apply("track", &mut scenario, [filter]);
+    let size = limits::input_file(bearings, "track --bearings");
+    a.large.check("track", size.as_slice())?;
     let input = RecordedBearings::from_path(bearings)?;
     let sensor = match a.sensor.map(SensorArg::model) {
         Some(Some(m)) => SensorChoice::Model(m),
@@ -110,7 +116,17 @@ pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
     }
     let mut work = registry::tracker_work(&sc, &[filter], input.t.len() as f64);
     work.extend(sc.recorded_work(&input.t));
-    a.large.check("track", &work)?;
+    let large = a.large.check("track", &work)?;
+    let stages = Stages::new(
+        "track",
+        a.quiet.quiet,
+        large,
+        &work,
+        &[
+            "the tracker on the recorded bearings (cable integration)",
+            "the plausibility checks",
+        ],
+    );
     let tracker = registry::builtin_tracker(filter, &sc)?;
     let mut findings = plausibility::input_checks(&sc, &input);
     track_checks::refuse_if_strict(&findings, a.strict, &input.name)?;
@@ -121,6 +137,7 @@ pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
     let random = registry::builtin(filter).is_some_and(|b| b.random);
     let t =
         recorded::track_recorded_with_stream(&sc, &input, tracker.as_ref(), sensor, pins, stream)?;
+    stages.start(1);
     findings.extend(plausibility::run_checks(
         &sc,
         &input,
@@ -129,6 +146,7 @@ pub fn run(a: &TrackArgs) -> anyhow::Result<()> {
         pins,
         &t,
     )?);
+    stages.finish();
     track_checks::refuse_if_strict(&findings, a.strict, &input.name)?;
     a.out.write(&recorded::track_csv(&t))?;
     eprintln!("{}", assumptions(&sc, &input, filter, sensor, &a.tuning)?);

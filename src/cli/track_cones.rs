@@ -27,6 +27,8 @@ pub fn run(
     out: &CsvOutArg,
     large: &LargeArg,
 ) -> anyhow::Result<()> {
+    let size = towed_tma::limits::input_file(path, "track --cones");
+    large.check("track", size.as_slice())?;
     let input = RecordedCones::from_path(path)?;
     large.check("track", &sc.recorded_work(&input.t))?;
     let model = match model.unwrap_or(SensorModel::Cable) {
