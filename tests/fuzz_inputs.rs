@@ -6,7 +6,9 @@
 //! must end in `Ok` or a typed error: never a panic, never a NaN or infinity in an output,
 //! never an output file left behind by a failure.
 //!
-//! The mutations come from the files themselves ([`fuzz::mutate`]), so keys other changes
+//! The shared collector of failures, the generators of the mutations and the in-process
+//! drivers of the commands are in `tests/fuzz/` ([`fuzz`]). The mutations come from the
+//! files themselves ([`fuzz::mutate`]), so keys other changes
 //! add are covered with no change here. Seeds are fixed, so every run tries the same
 //! cases; each test prints its number of cases and its time (`cargo test --release --test
 //! fuzz_inputs -- --nocapture`). A failure lists every failing case by its mutation; the
@@ -15,213 +17,24 @@
 //! The cones of a line array (`track --cones`) have their own test,
 //! [`cone_csv_never_panics`], beside the bearings.
 
-#[path = "fuzz/mutate.rs"]
-mod mutate;
+mod fuzz;
 
-use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
-use mutate::{Case, byte_cases, csv_cases, non_finite_words, sample, toml_cases};
+use fuzz::drivers::{check_bearings, mc_two_runs, plan, simulate_and_steady};
+use fuzz::mutate::{Case, byte_cases, csv_cases, sample, toml_cases};
+use fuzz::{Failures, finite, is_input, load, shipped, typed};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use towed_tma::cable::{self, TowModel};
 use towed_tma::engagement::Engagement;
 use towed_tma::limits;
 use towed_tma::montecarlo::{self, StudyReport, StudySpec};
-use towed_tma::planner::{Estimate, Planner};
 use towed_tma::recorded::cones::{RecordedCones, cone_poses, track_cones, track_cones_csv};
 use towed_tma::recorded::{self, PriorPins, RecordedBearings, SensorChoice};
+use towed_tma::report;
 use towed_tma::scenario::{PAPER_TOML, Scenario};
 use towed_tma::sensor::{ArrayPoseModel, SensorModel};
-use towed_tma::{Error, Result, report, units};
-
-/// A case slower than this is a failure too (a hang in the making: the limits must catch
-/// absurd work before it starts).
-const SLOW_S: f64 = 5.0;
-
-/// The failures of one test: (case, what happened).
-#[derive(Default)]
-struct Failures(Vec<(String, String)>);
-
-impl Failures {
-    /// Runs `f` on a case, recording a panic or a returned complaint.
-    fn run(&mut self, what: &str, f: impl FnOnce() -> std::result::Result<(), String>) {
-        if std::env::var_os("FUZZ_VERBOSE").is_some() {
-            eprintln!("case {what}");
-        }
-        let t0 = Instant::now();
-        let r = catch_unwind(AssertUnwindSafe(f));
-        let dt = t0.elapsed().as_secs_f64();
-        if std::env::var_os("FUZZ_VERBOSE").is_some() && dt > 0.2 {
-            eprintln!("took {dt:.2} s: {what}");
-        }
-        if dt > SLOW_S {
-            self.0.push((what.to_string(), format!("slow: {dt:.1} s")));
-        }
-        match r {
-            Ok(Ok(())) => {}
-            Ok(Err(m)) => self.0.push((what.to_string(), m)),
-            Err(p) => {
-                let m = p
-                    .downcast_ref::<String>()
-                    .cloned()
-                    .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
-                    .unwrap_or_default();
-                self.0.push((what.to_string(), format!("PANIC: {m}")));
-            }
-        }
-    }
-
-    #[track_caller]
-    fn assert_none(&self, test: &str, cases: usize, t0: Instant) {
-        eprintln!(
-            "{test}: {cases} cases in {:.2} s",
-            t0.elapsed().as_secs_f64()
-        );
-        let list: Vec<String> = self.0.iter().map(|(w, m)| format!("  {w}: {m}")).collect();
-        assert!(
-            self.0.is_empty(),
-            "{} failing cases:\n{}",
-            list.len(),
-            list.join("\n")
-        );
-    }
-}
-
-/// An output text must hold no NaN or infinity.
-fn finite(what: &str, text: &str) -> std::result::Result<(), String> {
-    let bad = non_finite_words(text);
-    if bad.is_empty() {
-        Ok(())
-    } else {
-        Err(format!("{what} holds {bad:?}"))
-    }
-}
-
-/// A library error is fine (a typed error); its message must name something.
-fn typed<T>(r: Result<T>) -> std::result::Result<Option<T>, String> {
-    match r {
-        Ok(v) => Ok(Some(v)),
-        Err(e) if e.to_string().trim().is_empty() => Err(format!("empty message: {e:?}")),
-        Err(_) => Ok(None),
-    }
-}
-
-/// The shipped scenarios: (name, text), the embedded default first.
-fn shipped() -> Vec<(String, String)> {
-    let mut v = vec![("embedded".to_string(), PAPER_TOML.to_string())];
-    let mut files: Vec<PathBuf> = std::fs::read_dir("scenarios")
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    files.sort();
-    for f in files {
-        v.push((
-            f.display().to_string(),
-            std::fs::read_to_string(&f).unwrap(),
-        ));
-    }
-    v
-}
-
-/// Loads scenario bytes the way `--scenario FILE` does (a file in `dir`).
-fn load(dir: &Path, bytes: &[u8]) -> Result<Scenario> {
-    let p = dir.join("fuzz.toml");
-    std::fs::write(&p, bytes).unwrap();
-    Scenario::from_path(&p)
-}
-
-/// `simulate` and `steady` in process: the limit check, the track and its CSV.
-fn simulate_and_steady(sc: &Scenario) -> std::result::Result<(), String> {
-    let model = sc.chain_model();
-    if let Some(ship) = typed(sc.trajectory())? {
-        let v = ship.state(0.0).vel - sc.current();
-        if let Some(st) = typed(cable::steady::steady_state(
-            &model,
-            v.norm(),
-            units::STANDARD_GRAVITY,
-        ))? {
-            finite("steady table", &report::steady_table(&model, &st))?;
-        }
-        if limits::check(&sc.simulate_work(true, false), false).is_ok() {
-            if let Some(times) = typed(sc.try_output_times())? {
-                let r = cable::array_track(
-                    &model,
-                    ship.as_ref(),
-                    &times,
-                    TowModel::Cable,
-                    &sc.integrator_settings(),
-                );
-                if let Some(track) = typed(r)? {
-                    let track = cable::ArrayTrack3::from_planar(&track, &vec![0.0; times.len()]);
-                    finite("simulate csv", &report::simulate_csv(&track, false))?;
-                }
-            }
-        }
-    }
-    Ok(())
-}
-
-/// `mc --runs 2` in process (the default trackers and every sensor model): its table and
-/// its CSVs.
-fn mc_two_runs(sc: &Scenario, filters: &[&str]) -> std::result::Result<(), String> {
-    let spec = StudySpec {
-        seed: 1,
-        runs: 0..2,
-        filters: filters.iter().map(|s| s.to_string()).collect(),
-        sensors: vec![SensorModel::Ship, SensorModel::Wake, SensorModel::Cable],
-        plan: false,
-    };
-    if limits::check(&spec.work(sc), false).is_err() {
-        return Ok(());
-    }
-    let Some(e) = typed(Engagement::from_scenario(sc))? else {
-        return Ok(());
-    };
-    let Some(acc) = typed(montecarlo::run_study(&e, &spec, 1, &|_| {}))? else {
-        return Ok(());
-    };
-    if let Some(r) = typed(StudyReport::new(&e, sc, &spec, acc))? {
-        finite("mc table", &montecarlo::summary_table(&r))?;
-        finite("summary.csv", &r.summary_csv())?;
-        finite("per_step.csv", &r.per_step_csv())?;
-    }
-    Ok(())
-}
-
-/// `plan` in process: one run's estimate at the decision time and the plan from it.
-fn plan(sc: &Scenario) -> std::result::Result<(), String> {
-    if limits::check(&sc.engagement_work(), false).is_err() {
-        return Ok(());
-    }
-    let spec = sc.planner_spec();
-    let Some(planner) = typed(Planner::from_scenario(sc))? else {
-        return Ok(());
-    };
-    let Some(e) = typed(Engagement::from_scenario(sc))? else {
-        return Ok(());
-    };
-    let Some(draw) = typed(e.draw_run(1, 0))? else {
-        return Ok(());
-    };
-    let Some(tr) = typed(e.builtin("ekf"))? else {
-        return Ok(());
-    };
-    let r = e.estimate_at(&draw, tr, SensorModel::Cable, spec.decision_time_s);
-    if let Some(est) = typed(r)? {
-        let d = planner.plan(&Estimate {
-            time_s: spec.decision_time_s,
-            mean: est.mean,
-            cov: est.cov,
-        });
-        if let Some(d) = typed(d)? {
-            finite("plan", &format!("{d:?}"))?;
-        }
-    }
-    Ok(())
-}
 
 /// Every structured and byte-level mutation of every shipped scenario is loaded; the ones
 /// that load are run through `steady` and `simulate` (a sample) and `mc` with two runs (a
@@ -360,41 +173,6 @@ fn scenario_mutations_through_the_binary() {
         3 * picked.len(),
         t0,
     );
-}
-
-/// `track`'s bearings file (with and without the recorded navigation and sensor columns),
-/// mutated, parsed and tracked (EKF) against the embedded scenario.
-fn check_bearings(fails: &mut Failures, name: &str, text: &str, rng: &mut ChaCha8Rng) -> usize {
-    let sc = Scenario::paper();
-    let e = Engagement::from_scenario(&sc).unwrap();
-    let tracker = e.builtin("ekf").unwrap();
-    let cases = csv_cases(text, 8, rng);
-    for (i, c) in cases.iter().enumerate() {
-        fails.run(&format!("{name}: {}", c.what), || {
-            let Ok(text) = std::str::from_utf8(&c.bytes) else {
-                return Ok(()); // read_to_string refuses it: an Io error
-            };
-            let Some(input) = typed(RecordedBearings::parse(text, name))? else {
-                return Ok(());
-            };
-            if limits::check(&sc.recorded_work(&input.t), false).is_err() {
-                return Ok(()); // `track` refuses it
-            }
-            let sensor = if input.sensor.is_some() {
-                SensorChoice::Recorded
-            } else if i % 8 == 0 {
-                SensorChoice::Model(SensorModel::Cable) // `track`'s default, the costly one
-            } else {
-                SensorChoice::Model(SensorModel::Ship)
-            };
-            let r = recorded::track_recorded(&sc, &input, tracker, sensor, PriorPins::default());
-            if let Some(t) = typed(r)? {
-                finite("track csv", &recorded::track_csv(&t))?;
-            }
-            Ok(())
-        });
-    }
-    cases.len()
 }
 
 /// Every CSV reader: `track`'s bearings (plain, with the recorded navigation columns, with
@@ -599,12 +377,6 @@ fn merge_inputs_never_panic() {
 }
 
 // Regression tests: the failing cases the harness found, shrunk and named.
-
-/// Keeps `Error` in use for the regression tests below.
-#[allow(dead_code)]
-fn is_input(r: Result<()>) -> bool {
-    matches!(r, Err(e) if Error::is_input(&e))
-}
 
 /// Found by `csv_readers_never_panic` (bearings+sensor.csv, a sensor_x_m of 1e308): the
 /// ranges from the recorded sensor overflowed to `inf` in `track`'s output. Positions are
