@@ -39,6 +39,11 @@ pub const PARTICLES: f64 = 1e7;
 /// particles). 100,000 runs of the default pf need 3.7e10.
 pub const PARTICLE_UPDATES: f64 = 1e12;
 
+/// `steady`: links of the chain (its cost grows with them: about 6 us a link in 3-D, 1e6
+/// links some 6 s). The embedded scenario has 26; one section holds at most 100,000, so
+/// only many sections reach it.
+pub const STEADY_LINKS: f64 = 1e6;
+
 /// Input files read whole into memory (a bearings or cones file, a study's CSVs): bytes.
 /// A bearings file of the embedded scenario is about 10 kB, a study's per_step.csv tens of
 /// kB; 1e9 bytes is some 25 million bearings.

@@ -163,3 +163,45 @@ fn huge_input_files_are_refused_at_once() {
     assert_eq!(code, 2, "{err}");
     assert!(!err.contains("limit of 1e9"), "{err}");
 }
+
+/// `steady` on a chain of 1.1 million links (eleven sections of 100,000: one section holds
+/// at most that many) is refused at once, naming the links, the limit and the flag; with
+/// the flag it starts.
+#[test]
+fn steady_on_a_million_links_is_refused_and_with_the_flag_starts() {
+    let d = tempfile::tempdir().unwrap();
+    let tow = "[[cable.sections]]\nname = \"tow cable\"\nlength_m = 723.0";
+    assert!(PAPER_TOML.contains(tow));
+    let piece = "[[cable.sections]]\nlength_m = 50.0\ndiameter_m = 0.041\n\
+                 mass_per_length_kg_m = 2.33\ncdn = 2.0\ncdt = 0.015\nlinks = 100000\n\n";
+    let text = PAPER_TOML
+        .replacen(tow, &format!("{}{tow}", piece.repeat(10)), 1)
+        .replacen("links = 20", "links = 100000", 1);
+    std::fs::write(d.path().join("s.toml"), text).unwrap();
+    let t0 = Instant::now();
+    let (code, _, err) = run(d.path(), &["steady", "--scenario", "s.toml"]);
+    assert_eq!(code, 2, "{err}");
+    for needle in [
+        "1.100e6 links",
+        "limit of 1e6",
+        "12 [[cable.sections]]",
+        "--allow-large",
+    ] {
+        assert!(err.contains(needle), "no {needle:?} in {err}");
+    }
+    assert!(t0.elapsed() < Duration::from_secs(5), "not at once");
+    let mut child = bin()
+        .args(["steady", "--scenario", "s.toml", "--allow-large"])
+        .current_dir(d.path())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = String::new();
+    BufReader::new(child.stderr.take().unwrap())
+        .read_line(&mut first)
+        .unwrap();
+    let _ = child.kill();
+    child.wait().unwrap();
+    assert!(first.contains("running it anyway"), "{first}");
+}

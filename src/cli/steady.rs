@@ -4,13 +4,15 @@ use clap::Args;
 
 use towed_tma::{cable, report, units};
 
-use super::common::ScenarioArg;
+use super::common::{LargeArg, ScenarioArg};
 
 /// The flags of `steady`.
 #[derive(Args, Debug)]
 pub struct SteadyArgs {
     #[command(flatten)]
     scenario: ScenarioArg,
+    #[command(flatten)]
+    large: LargeArg,
 }
 
 /// Runs `steady`: the table at the ship's initial speed through the water, to standard
@@ -20,6 +22,7 @@ pub struct SteadyArgs {
 pub fn run(a: &SteadyArgs) -> anyhow::Result<()> {
     let sc = a.scenario.load()?;
     super::common::warn_simulation_track_extension(&sc)?;
+    a.large.check("steady", &sc.steady_work())?;
     let ship = sc.trajectory()?;
     let v = ship.state(0.0).vel - sc.current();
     match sc.cable_model()? {

@@ -293,6 +293,23 @@ impl Scenario {
         out
     }
 
+    /// The estimate of `steady`: the truth chain's links.
+    pub fn steady_work(&self) -> Vec<Estimate> {
+        let links = self.truth_links();
+        let sections = self.cable.sections.len();
+        vec![Estimate {
+            what: format!("{}: steady state", self.source.name),
+            unit: "links",
+            value: links,
+            limit: limits::STEADY_LINKS,
+            how: format!("{} links in {sections} sections", num(links)),
+            slip: format!(
+                "{sections} [[cable.sections]]: is a section repeated, or its links given per \
+                 metre?"
+            ),
+        }]
+    }
+
     /// The cable integration of tracking recorded bearings at `times` (the truth chain and
     /// the tracker's own cable model over their span): the `track` command's estimate.
     pub fn recorded_work(&self, times: &[f64]) -> Vec<Estimate> {
