@@ -20,8 +20,9 @@ use mutate::non_finite_words;
 /// kept small by the library's work limits ([`towed_tma::limits`], checked before each
 /// case as the commands do) and by the load-independent work check of
 /// [`drivers::simulate_and_steady`] (the integrator's steps against the estimate), not by
-/// the clock, which on a loaded machine (2 cores, several builds) ran a 1-s case past the
-/// former 5-s guard. The slowest case takes about 1 s on an idle core.
+/// the clock: on a loaded machine (2 cores shared by several builds, a load of 8) the
+/// cases run four to five times slower than their CPU time, which could trip the former
+/// 5-s guard on a case that is not slow.
 pub const HANG_S: f64 = 120.0;
 
 /// The failures of one test: (case, what happened).
