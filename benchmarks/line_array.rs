@@ -5,7 +5,13 @@
 //! noise (1.5 deg, constant in cos beta, capped at 10 deg); generated once, outside the
 //! timed loop.
 //!
-//! Run with `cargo bench --bench line_array`.
+//! The particle filter at 4096 particles on the same run, on bearings (the open
+//! [`Tracker`] interface) and on the cones (one two-sided set, `run_pf_cones`): the issue's
+//! target is at most 2x the bearing filter's time. Those two are timed in the benchmark
+//! thread's CPU time (`benchmarks/common/cpu_time.rs`; the machine is shared).
+//!
+//! Run with `cargo bench --bench line_array` (the particle filters alone:
+//! `cargo bench --bench line_array -- pf_`).
 
 use std::hint::black_box;
 
@@ -15,9 +21,14 @@ use towed_tma::sensor::SensorPose;
 use towed_tma::ship::{Leg, Schedule, Trajectory, TurnDirection};
 use towed_tma::tracking::ambiguity::{ConeObservation, SidePoint, run_two_sided};
 use towed_tma::tracking::{
-    ConeNoise, Ekf, Filter, LineArrayModel, SigmaPointKf, TrackPoint, run_bearings_into,
+    ConeNoise, Ekf, Filter, LineArrayModel, ParticleFilter, PfConfig, RunStream, SigmaPointKf,
+    TrackContext, TrackPoint, Tracker, run_bearings_into, run_pf_cones, run_tracker_into,
 };
 use towed_tma::units;
+
+#[path = "common/cpu_time.rs"]
+mod cpu_time;
+use cpu_time::ThreadCpuTime;
 
 #[path = "common/hull_run.rs"]
 mod hull_run;
@@ -111,5 +122,53 @@ fn line_array(c: &mut Criterion) {
     pair(c, "ukf", &SigmaPointKf::unscented(1.0, 2.0, -1.0).unwrap());
 }
 
+/// The bearing PF and the cone PF at 4096 particles, one 30-sample run each per iteration
+/// (the cone PF's seeder is the stream the bearing PF draws from, re-created per run).
+fn pf_pair(c: &mut Criterion<ThreadCpuTime>) {
+    let run = hull_run();
+    let pf = ParticleFilter::new("pf", PfConfig::with_particles(4096)).unwrap();
+    let ctx = TrackContext {
+        prior: &run.prior,
+        motion: &run.motion,
+        stream: RunStream { seed: 1, run: 0 },
+    };
+    let mut out: Vec<TrackPoint<1>> = Vec::with_capacity(run.bearings.len());
+    c.bench_function("pf_4096_bearings_30_samples", |b| {
+        b.iter(|| {
+            run_tracker_into(
+                black_box(&pf as &dyn Tracker),
+                ctx,
+                black_box(&run.bearings),
+                &mut out,
+            )
+            .unwrap();
+            black_box(out.last().copied())
+        })
+    });
+    let (obs, noise) = cones();
+    let mut two: Vec<SidePoint> = Vec::with_capacity(30);
+    c.bench_function("pf_4096_cones_30_samples", |b| {
+        b.iter(|| {
+            let mut seeder = ctx.rng_for("pf");
+            run_pf_cones(
+                black_box(&pf),
+                &mut seeder,
+                &run.motion,
+                black_box(&run.prior),
+                &noise,
+                black_box(&obs),
+                &mut two,
+            )
+            .unwrap();
+            black_box(two.last().copied())
+        })
+    });
+}
+
 criterion_group!(benches, line_array);
-criterion_main!(benches);
+criterion_group! {
+    name = pf_benches;
+    config = Criterion::default().with_measurement(ThreadCpuTime);
+    targets = pf_pair
+}
+criterion_main!(benches, pf_benches);

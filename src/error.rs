@@ -84,6 +84,21 @@ pub enum Error {
         context: String,
     },
 
+    /// A particle set degenerated: after an update its effective sample size fell below the
+    /// smallest that supports a full-rank covariance estimate (the measurement is
+    /// inconsistent with every particle: a lost track).
+    #[error(
+        "{context}: the particle set degenerated (effective sample size {ess:.3e}, below {min})"
+    )]
+    Degenerate {
+        /// Where it happened.
+        context: String,
+        /// The effective sample size reached.
+        ess: f64,
+        /// The smallest allowed.
+        min: f64,
+    },
+
     /// An optimisation problem could not be solved.
     #[error("solver: {message}")]
     Solver {

@@ -248,6 +248,7 @@ impl TrackerRun for PfRun {
 }
 
 mod cloud;
+mod cone_soa;
 pub mod cones;
 mod rng;
 mod simd;
@@ -257,5 +258,7 @@ use cloud::{atan2_lane, exp_neg};
 pub use cones::run_pf_cones;
 use rng::ParticleRng;
 
+#[cfg(test)]
+mod cone_tests;
 #[cfg(test)]
 mod tests;

@@ -1,57 +1,79 @@
 //! The particle filter on a line array's conical angles: one particle set over both sides
-//! of the array (docs/tracking.md, *Towed line arrays*), beside the bearing path of
-//! [`super::ParticleFilter`] (whose propagation, normalisation and moments it reuses).
+//! of the array (docs/tracking.md, *The particle filter on cones*), in the structure of
+//! arrays of [`super::ParticleFilter`] (its initial draws, normalisation, normals and
+//! moment sums), with the loops of `cone_soa.rs`.
 //!
-//! # Initiation: mirror pairs
+//! # Initiation: mirror pairs, the sides as two blocks
 //!
 //! In the axis frame of the first cone `beta_1` (origin at its acoustic centre, x along its
 //! axis; see [`crate::tracking::ambiguity`]) the port prior is the Gaussian the Kalman
 //! filters start from on the bearing `beta_1`. The first `N / 2` particles are drawn from
-//! it and labelled *port*; particles `N / 2 .. N` are their exact mirrors in the axis
-//! (`y, v_y` negated), labelled *starboard*. All weights are `1 / N`, so each side starts
-//! with half the mass. `N` must be even.
+//! it and are *port*; particles `N / 2 .. N` are their exact mirrors in the axis (`y, v_y`
+//! negated), *starboard*. All weights are `1 / N`. `N` must be even. The particles of a side
+//! stay one contiguous block `0 .. split` (port), `split .. N` (starboard): systematic
+//! resampling copies particles in their order, so the copies of the port block come first
+//! and the side of birth needs no label.
 //!
 //! # A step
 //!
-//! Propagation is the bearing filter's (process noise drawn per particle). A cone `z`
-//! weights particle `i` by the exact likelihood of the scenario's noise law: the measured
-//! cone is `fold(beta + sd(beta) n)`, `n ~ N(0, 1)`, with `beta` the particle's true cone
-//! and `fold` the reflection into `[0, pi]`, so its density is the Gaussian summed over the
-//! three preimages of `z`,
+//! 1. **Propagate** by the nearly-constant-velocity model with a draw of its process noise
+//!    (with the kernel move of the last resampling drawn together with it, per side, as on
+//!    bearings: `F (x + h_s D_s e) + L_Q w ~ F x + L_c e'`, `L_c L_c^T = F h_s^2 S_s F^T + Q`).
+//! 2. **Weight** by the exact likelihood of the scenario's noise law: the measured cone is
+//!    `fold(beta + sd(beta) n)`, `n ~ N(0, 1)`, with `beta` the particle's cone and `fold` the
+//!    reflection into `[0, pi]`, so its density is the Gaussian summed over the three
+//!    preimages of `z`,
 //!
-//! ```text
-//! p(z | beta) = [phi((z - beta) / s) + phi((z + beta) / s) + phi((2 pi - z - beta) / s)] / s,
-//! s = sd(beta)
-//! ```
+//!    ```text
+//!    p(z | beta) = [phi((z - beta) / s) + phi((z + beta) / s) + phi((2 pi - z - beta) / s)] / s,
+//!    s = sd(beta)
+//!    ```
 //!
-//! (`sd(beta)` at the particle's own cone: for the law constant in `cos beta` the spread
-//! depends on where the target is). A sample in the blind sector is a propagation only.
-//! Then normalisation, the summary (weighted moments of the whole set), and, when the
-//! effective sample size is below the threshold, systematic resampling (Kitagawa 1996)
-//! that carries every particle's side label with it, followed by the Gaussian kernel move
-//! `x += h D_s e`, *per side*: `D_s D_s^T` the weighted covariance of the side's particles
-//! before resampling (the whole set's would be as wide as the distance between the two
-//! mirror clusters, and throw particles across), `h` the bandwidth of [`super::PfConfig`],
-//! optionally shrunk towards the side's mean as on bearings; drawn at once (the bearing
-//! path defers it into the next propagation; the distribution is the same).
-//!
-//! The probability of the starboard side is the total weight of the particles labelled
-//! starboard, and each side's estimate is the weighted moments of its particles (a side
-//! with no particle left keeps its last estimate, with no weight).
+//!    (`sd(beta)` at the particle's own cone). A sample in the blind sector is a
+//!    propagation only.
+//! 3. **Progressive correction** (Musso, Oudjane & Le Gland 2001; Oudjane &
+//!    Musso 2000) when the likelihood is too peaked for the set: if the full update would
+//!    leave an effective sample size below [`PC_TRIGGER`]` N`, the likelihood is applied in
+//!    stages `p^lambda_1, p^lambda_2, ...` (`sum lambda = 1`), each `lambda` the largest
+//!    that keeps the ESS at the resampling threshold (bisection), each stage followed by
+//!    resampling and the kernel move, so that the particles move into the likelihood's
+//!    peak instead of all weight falling on one particle (whose weighted covariance is
+//!    singular to rounding: the overconfidence and the numerical failures of the filter
+//!    without it). At most [`PC_MAX_STAGES`] stages; the last applies what is left.
+//! 4. **Degeneracy is a lost track**: an ESS below [`ESS_MIN`]` = n + 1` after the update
+//!    is [`Error::Degenerate`] (fewer effective particles than a full-rank 4-D covariance
+//!    needs: the measurement is inconsistent with every particle).
+//! 5. **Summarise** per side (weighted moments of the side's block, its weight and ESS) and
+//!    merge: the probability of starboard is the starboard block's weight, the estimate the
+//!    MMSE merge `m = sum W_s m_s`, `P = sum W_s (P_s + (m_s - m)(m_s - m)^T)`, the same
+//!    moments as the whole set's. A side with no particle (or no weight) keeps its last
+//!    estimate, with no weight.
+//! 6. When the ESS is below the threshold: **resample** (systematic, Kitagawa 1996) and
+//!    **regularise per side** (Musso et al. 2001; Ristic et al. 2004, ch. 6): the side with
+//!    `N_s` particles after resampling gets the Gaussian kernel `h_s D_s e`, `D_s D_s^T =
+//!    S_s` the side's weighted covariance before resampling (the whole set's would be as
+//!    wide as the distance between the two mirror clusters), with the optimal bandwidth for
+//!    its own count, `h_s = c (4 / (N_s (n + 2)))^(1 / (n + 4))`, `n = 4`. A side whose
+//!    weighted covariance rests on fewer than [`ESS_MIN`] effective particles gets the
+//!    jitter floor `S_s + Q(T)` (one interval's process noise: such a covariance is
+//!    rank-deficient or nearly, and its particles' spread below one step's diffusion is
+//!    not resolved by so few points); a side whose covariance still has no factor is not
+//!    moved (its copies are separated by the next step's process noise).
 //!
 //! # Symmetry
 //!
 //! The mirror pairs make the initial set exactly symmetric; the process noise and the
 //! resampling draws are not, so on a straight tow the starboard probability is 1/2 only in
-//! distribution: its deviation from 1/2 is Monte Carlo noise with mean zero (a target and
-//! its mirror are indistinguishable), shrinking with `N`. The tests assert exactly that:
-//! the first sample's weight is 1/2 to rounding, and over independent runs the mean
-//! deviation is zero within four standard errors.
+//! distribution (tested: the first sample's weight is 1/2 to rounding, and over independent
+//! runs the mean deviation is zero within four standard errors).
 //!
-//! # Randomness
+//! # Randomness and cost
 //!
 //! All draws come from one [`ParticleRng`] seeded, as on bearings, from the run's stream
-//! for the tracker's name ([`crate::tracking::TrackContext::rng_for`]).
+//! for the tracker's name ([`crate::tracking::TrackContext::rng_for`]). Every buffer is
+//! allocated once per run; the loops are branch-free over slices, compiled a second time
+//! with AVX2 and chosen at run time (the same bits either way: no fused multiply-add, no
+//! reassociated sum).
 
 use nalgebra::{Vector1, Vector2};
 use rand::Rng;
@@ -63,15 +85,48 @@ use super::super::ambiguity::{AxisFrame, ConeObservation, SidePoint};
 use super::super::filter::Innovation;
 use super::super::init::BearingPrior;
 use super::super::line_array::{ConeNoise, LineArrayModel};
+use super::super::models::MotionModel;
 use super::super::ncv::NearlyConstantVelocity;
 use super::super::run::{FilterFailure, time_step};
-use super::super::state::{GaussianState, StateMatrix, StateVector, cholesky};
+use super::super::state::{Chol, GaussianState, StateMatrix, StateVector, all_finite, check_spd};
 use super::cloud::ParticleCloud;
+use super::cone_soa::{
+    ConeSample, LoopLaw, add_correlated, cone_log_likelihood, dot4, resample_split, sum4,
+    tempered_ess, weighted_sq_dev4,
+};
 use super::rng::ParticleRng;
 use super::{ParticleFilter, PfConfig};
 
-/// `ln p(z | beta)` of the folded Gaussian (module documentation), `s = sd(beta)`.
-pub fn folded_log_likelihood(z: f64, beta: f64, s: f64) -> f64 {
+/// State dimension `n`.
+const N_DIM: usize = 4;
+
+/// Progressive correction starts when the full update would leave an ESS below this
+/// fraction of `N` (410 of 4096 particles: a weighted mean and covariance from fewer
+/// effective particles carry more than 5 % Monte Carlo error, `1 / sqrt(ESS)`, and the step
+/// from there to a single particle is a few sigma of likelihood).
+pub const PC_TRIGGER: f64 = 0.1;
+
+/// The most stages of progressive correction in one update (the last applies what is left
+/// of the likelihood whatever the ESS). Each stage costs one likelihood, one resampling and
+/// one kernel move over the set.
+pub const PC_MAX_STAGES: usize = 8;
+
+/// Bisection steps for a stage's exponent (`2^-30` of the exponent left).
+const PC_BISECTION: usize = 30;
+
+/// The smallest ESS after an update (`n + 1`: below it the weighted covariance of the
+/// 4-D state is singular or nearly), and the ESS of a side below which its kernel gets the
+/// jitter floor.
+pub const ESS_MIN: f64 = (N_DIM + 1) as f64;
+
+/// A side whose total weight is below this carries nothing (its relative weights would be
+/// subnormal): its moments are not formed.
+const SIDE_WEIGHT_MIN: f64 = 1e-280;
+
+/// `ln p(z | beta)` of the folded Gaussian (module documentation), `s = sd(beta)`: the
+/// reference the vectorised loop (`cone_soa.rs`) is tested against.
+#[cfg(test)]
+pub(crate) fn folded_log_likelihood(z: f64, beta: f64, s: f64) -> f64 {
     use std::f64::consts::{PI, TAU};
     let a = (z - beta) / s;
     let b = (z + beta) / s;
@@ -81,16 +136,33 @@ pub fn folded_log_likelihood(z: f64, beta: f64, s: f64) -> f64 {
     m + ((qa - m).exp() + (qb - m).exp() + (qc - m).exp()).ln() - s.ln() - 0.5 * (2.0 * PI).ln()
 }
 
-/// The particle set of a line-array run with its side labels and the buffers of its
-/// resampling and kernel move.
+/// One side's weighted moments.
+#[derive(Debug, Clone, Copy)]
+struct SideMoments {
+    /// Total weight of the side's particles.
+    weight: f64,
+    /// Their effective sample size `W^2 / sum w^2`.
+    ess: f64,
+    /// Mean and covariance under the side's renormalised weights.
+    state: GaussianState,
+}
+
+/// The particle set of a line-array run, its sides as two blocks, and its buffers.
 struct ConeCloud {
     cloud: ParticleCloud,
-    /// `true` for a particle born starboard.
-    starboard: Vec<bool>,
-    scratch: [Vec<f64>; 4],
-    labels: Vec<bool>,
+    /// Particles `0 .. split` were born port, `split .. N` starboard.
+    split: usize,
     normals: Vec<f32>,
     residual: Vec<f64>,
+    loglik: Vec<f64>,
+    scratch: [Vec<f64>; 4],
+    marks: Vec<u32>,
+    /// Kernel covariances `h_s^2 S_s` still to be drawn (with the next propagation).
+    pending: [Option<StateMatrix>; 2],
+    /// The sides' moments after the last update.
+    sides: [Option<SideMoments>; 2],
+    /// The process noise of the last interval (the jitter floor).
+    q_last: StateMatrix,
 }
 
 /// Runs the particle filter `pf` as one two-sided particle set over the cones `obs` (time
@@ -132,61 +204,137 @@ pub fn run_pf_cones<R: Rng + ?Sized>(
         .initiate(beta1, &Vector2::zeros())
         .map_err(|e| fail(0, first.t_s, e))?;
     let mut rng = ParticleRng::from_rng(seeder);
-    let mut cloud =
-        ParticleCloud::from_gaussian(&port0, n, &mut rng).map_err(|e| fail(0, first.t_s, e))?;
-    let half = n / 2;
-    for i in 0..half {
-        cloud.x[half + i] = cloud.x[i];
-        cloud.y[half + i] = 0.0 - cloud.y[i];
-        cloud.vx[half + i] = cloud.vx[i];
-        cloud.vy[half + i] = 0.0 - cloud.vy[i];
-    }
-    let mut cc = ConeCloud {
-        cloud,
-        starboard: (0..n).map(|i| i >= half).collect(),
-        scratch: [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]],
-        labels: vec![false; n],
-        normals: vec![0.0; 4 * n],
-        residual: vec![0.0; n],
-    };
+    let mut cc = ConeCloud::new(&port0, n, &mut rng).map_err(|e| fail(0, first.t_s, e))?;
     let mut last = [port0, super::super::ambiguity::mirror_state(&port0)];
     out.push(
         cc.point(&frame, first.t_s, None, &mut last)
             .map_err(|e| fail(0, first.t_s, e))?,
     );
     let mut t = first.t_s;
+    let law = match *noise {
+        ConeNoise::Constant { sd_rad } => LoopLaw::Constant { sd: sd_rad },
+        ConeNoise::Cosine { sd_u, cap_rad } => LoopLaw::Cosine {
+            sd: sd_u,
+            sin_min: sd_u / cap_rad,
+        },
+    };
     for (k, o) in obs.iter().enumerate().skip(1) {
         let dt = time_step(t, o.t_s).map_err(|e| fail(k, o.t_s, e))?;
         let pose = frame.pose(&o.pose);
         let inn = cc
-            .step(motion, noise, dt, o, &pose, &mut rng)
+            .step(&config, motion, (noise, law), dt, o, &pose, &mut rng)
             .map_err(|e| fail(k, o.t_s, e))?;
         t = o.t_s;
         out.push(
             cc.point(&frame, t, inn, &mut last)
                 .map_err(|e| fail(k, o.t_s, e))?,
         );
-        cc.resample_if_due(&config, &mut rng)
-            .map_err(|e| fail(k, o.t_s, e))?;
+        cc.resample_if_due(&config, &mut rng);
     }
     Ok(())
 }
 
 impl ConeCloud {
-    /// Propagate, and with a cone weight and normalise. Returns the innovation of the
-    /// predicted-cone moments (as on bearings).
+    /// The mirror pairs of `port0` (`n` even) and the buffers.
+    fn new(port0: &GaussianState, n: usize, rng: &mut ParticleRng) -> crate::Result<ConeCloud> {
+        let mut cloud = ParticleCloud::from_gaussian(port0, n, rng)?;
+        let half = n / 2;
+        for i in 0..half {
+            cloud.x[half + i] = cloud.x[i];
+            cloud.y[half + i] = 0.0 - cloud.y[i];
+            cloud.vx[half + i] = cloud.vx[i];
+            cloud.vy[half + i] = 0.0 - cloud.vy[i];
+        }
+        let buf = |len: usize| crate::limits::try_vec(len, "particle filter: particles");
+        let filled = |len: usize| -> crate::Result<Vec<f64>> {
+            let mut v = buf(len)?;
+            v.resize(len, 0.0);
+            Ok(v)
+        };
+        let mut normals = crate::limits::try_vec(4 * n, "particle filter: particles")?;
+        normals.resize(4 * n, 0.0f32);
+        let mut marks = crate::limits::try_vec(n + 1, "particle filter: particles")?;
+        marks.resize(n + 1, 0u32);
+        let mut cc = ConeCloud {
+            cloud,
+            split: half,
+            normals,
+            residual: filled(n)?,
+            loglik: filled(n)?,
+            scratch: [filled(n)?, filled(n)?, filled(n)?, filled(n)?],
+            marks,
+            pending: [None, None],
+            sides: [None, None],
+            q_last: StateMatrix::zeros(),
+        };
+        cc.sides = [cc.side_moments(0), cc.side_moments(1)];
+        Ok(cc)
+    }
+
+    /// The index range of side `s` (0 port, 1 starboard).
+    fn range(&self, s: usize) -> std::ops::Range<usize> {
+        if s == 0 {
+            0..self.split
+        } else {
+            self.split..self.cloud.len()
+        }
+    }
+
+    /// Propagate, and with a cone weight (with progressive correction when due), normalise
+    /// and summarise the sides. Returns the innovation of the predicted-cone moments (as on
+    /// bearings). On x86-64 with AVX2 the same code compiled with AVX2.
+    #[allow(clippy::too_many_arguments)]
     fn step(
         &mut self,
+        config: &PfConfig,
         motion: &NearlyConstantVelocity,
-        noise: &ConeNoise,
+        noise: (&ConeNoise, LoopLaw),
         dt: f64,
         o: &ConeObservation,
         pose: &SensorPose,
         rng: &mut ParticleRng,
     ) -> crate::Result<Option<Innovation<1>>> {
-        let (cone, target_depth_m) = (o.cone, o.target_depth_m);
-        self.cloud.propagate(motion, dt, rng);
-        let Some(z) = cone else {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor supports AVX2 (checked just above).
+            return unsafe { self.step_avx2(config, motion, noise, dt, o, pose, rng) };
+        }
+        self.step_generic(config, motion, noise, dt, o, pose, rng)
+    }
+
+    /// [`ConeCloud::step`] compiled with AVX2 (the caller checks the processor has it).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn step_avx2(
+        &mut self,
+        config: &PfConfig,
+        motion: &NearlyConstantVelocity,
+        noise: (&ConeNoise, LoopLaw),
+        dt: f64,
+        o: &ConeObservation,
+        pose: &SensorPose,
+        rng: &mut ParticleRng,
+    ) -> crate::Result<Option<Innovation<1>>> {
+        self.step_generic(config, motion, noise, dt, o, pose, rng)
+    }
+
+    /// The body of [`ConeCloud::step`].
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn step_generic(
+        &mut self,
+        config: &PfConfig,
+        motion: &NearlyConstantVelocity,
+        (noise, law): (&ConeNoise, LoopLaw),
+        dt: f64,
+        o: &ConeObservation,
+        pose: &SensorPose,
+        rng: &mut ParticleRng,
+    ) -> crate::Result<Option<Innovation<1>>> {
+        self.propagate(motion, dt, rng);
+        let Some(z) = o.cone else {
+            self.sides = [self.side_moments(0), self.side_moments(1)];
             return Ok(None);
         };
         if !z.is_finite() {
@@ -194,31 +342,34 @@ impl ConeCloud {
                 context: "line-array particle filter: cone".into(),
             });
         }
-        let model = LineArrayModel::new(pose, target_depth_m, noise.sd_at(z))?;
-        let c = &mut self.cloud;
-        // Residuals z - beta_i and their moments under the predicted weights.
-        for ((r, x), y) in self.residual.iter_mut().zip(&c.x).zip(&c.y) {
-            *r = z - model.cone_to(&Vector2::new(*x, *y));
-        }
-        let m1: f64 = self.residual.iter().zip(&c.w).map(|(r, w)| r * w).sum();
-        let m2: f64 = self
-            .residual
-            .iter()
-            .zip(&c.w)
-            .map(|(r, w)| w * (r - m1) * (r - m1))
-            .sum();
+        let model = LineArrayModel::new(pose, o.target_depth_m, noise.sd_at(z))?;
+        let sample = ConeSample {
+            axis: [model.axis.x, model.axis.y, model.axis.z],
+            sensor: [model.sensor.x, model.sensor.y],
+            dz: model.target_depth_m - model.sensor_depth_m,
+            z,
+        };
+        self.weigh(&sample, law)?;
+        // The predicted-cone moments under the predicted weights.
+        let c = &self.cloud;
+        let m1 = dot4(&self.residual, &c.w);
+        let m2 = weighted_sq_dev4(&self.residual, &c.w, m1);
         let s = m2 + model.sd_rad * model.sd_rad;
-        for (l, r) in c.logw.iter_mut().zip(&self.residual) {
-            let beta = z - r;
-            *l += folded_log_likelihood(z, beta, noise.sd_at(beta));
-        }
         let nis = m1 * m1 / s;
         if !(nis.is_finite() && s.is_finite()) {
             return Err(Error::NonFinite {
                 context: "line-array particle filter: predicted cone moments".into(),
             });
         }
-        c.normalise()?;
+        self.correct(config, &sample, law, rng)?;
+        if self.cloud.ess < ESS_MIN {
+            return Err(Error::Degenerate {
+                context: "line-array particle filter: update".into(),
+                ess: self.cloud.ess,
+                min: ESS_MIN,
+            });
+        }
+        self.sides = [self.side_moments(0), self.side_moments(1)];
         Ok(Some(Innovation {
             value: Vector1::new(m1),
             cov: nalgebra::Matrix1::new(s),
@@ -226,136 +377,267 @@ impl ConeCloud {
         }))
     }
 
-    /// When the effective sample size is below the threshold: resample with the labels and
-    /// move each side's particles by the kernel of that side's weighted moments before
-    /// resampling (a kernel of the whole set's moments would be as wide as the distance
-    /// between the two mirror clusters).
-    fn resample_if_due(&mut self, config: &PfConfig, rng: &mut ParticleRng) -> crate::Result<()> {
-        if self.cloud.ess < config.resample_fraction * self.cloud.len() as f64 {
-            let before = [self.side_moments(false), self.side_moments(true)];
-            self.resample(rng);
-            let h = config.bandwidth();
-            if h > 0.0 {
-                self.kernel(&before, h, config.shrink, rng)?;
-            }
+    /// The residuals and log-likelihoods of every particle; `Err(NonFinite)` for a NaN.
+    #[inline(always)]
+    fn weigh(&mut self, sample: &ConeSample, law: LoopLaw) -> crate::Result<()> {
+        let c = &self.cloud;
+        cone_log_likelihood(
+            sample,
+            law,
+            &c.x,
+            &c.y,
+            &mut self.residual,
+            &mut self.loglik,
+        );
+        if !all_finite(&self.loglik) {
+            return Err(Error::NonFinite {
+                context: "line-array particle filter: cone likelihood".into(),
+            });
         }
         Ok(())
     }
 
-    /// Systematic resampling (one uniform `u ~ U[0, 1)`; the `k`-th copy is the first
-    /// particle whose cumulative weight reaches `(u + k) / N`), labels carried along.
+    /// Applies the log-likelihoods in `loglik` (module documentation, steps 3 and 4):
+    /// at once, or by progressive correction.
+    #[inline(always)]
+    fn correct(
+        &mut self,
+        config: &PfConfig,
+        sample: &ConeSample,
+        law: LoopLaw,
+        rng: &mut ParticleRng,
+    ) -> crate::Result<()> {
+        let nf = self.cloud.len() as f64;
+        let target = config.resample_fraction * nf;
+        // The full update first (the common case); the log-weights before it are kept, so
+        // that progressive correction starts from them exactly.
+        self.scratch[0].copy_from_slice(&self.cloud.logw);
+        self.apply(1.0)?;
+        if self.cloud.ess >= PC_TRIGGER * nf {
+            return Ok(());
+        }
+        self.cloud.logw.copy_from_slice(&self.scratch[0]);
+        let mut left = 1.0;
+        for _ in 0..PC_MAX_STAGES {
+            if tempered_ess(&self.cloud.logw, &self.loglik, left) >= target {
+                break;
+            }
+            // The largest exponent in (0, left) keeping the ESS at the target.
+            let (mut lo, mut hi) = (0.0, left);
+            for _ in 0..PC_BISECTION {
+                let mid = 0.5 * (lo + hi);
+                if tempered_ess(&self.cloud.logw, &self.loglik, mid) >= target {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            let lambda = if lo > 0.0 { lo } else { hi };
+            self.apply(lambda)?;
+            left -= lambda;
+            self.sides = [self.side_moments(0), self.side_moments(1)];
+            let before = self.sides;
+            self.resample(rng);
+            self.kernel(&before, config, rng, false);
+            self.weigh(sample, law)?;
+        }
+        self.apply(left)
+    }
+
+    /// `logw += s loglik`, normalised.
+    #[inline(always)]
+    fn apply(&mut self, s: f64) -> crate::Result<()> {
+        for (l, v) in self.cloud.logw.iter_mut().zip(&self.loglik) {
+            *l += s * v;
+        }
+        self.cloud.normalise().map(|_| ())
+    }
+
+    /// Step 1: `x += T v`, then per side the Gaussian of `F K_s F^T + Q` (`K_s` the pending
+    /// kernel covariance, zero without one).
+    #[inline(always)]
+    fn propagate(&mut self, motion: &NearlyConstantVelocity, dt: f64, rng: &mut ParticleRng) {
+        let dt = dt.max(0.0);
+        let c = &mut self.cloud;
+        for (p, v) in c.x.iter_mut().zip(&c.vx) {
+            *p += dt * v;
+        }
+        for (p, v) in c.y.iter_mut().zip(&c.vy) {
+            *p += dt * v;
+        }
+        let zero = StateVector::zeros();
+        self.q_last = motion.predict_covariance(&zero, &StateMatrix::zeros(), dt);
+        let factors: [Option<Chol<4>>; 2] = std::array::from_fn(|s| {
+            let k = self.pending[s].take().unwrap_or_else(StateMatrix::zeros);
+            Chol::new(&motion.predict_covariance(&zero, &k, dt))
+        });
+        if factors.iter().any(Option::is_some) {
+            rng.fill_normals(&mut self.normals);
+            for (s, f) in factors.iter().enumerate() {
+                if let Some(f) = f {
+                    self.move_block(s, f.l());
+                }
+            }
+        }
+    }
+
+    /// `x^i += L e^i` for the particles of side `s`, `e` the normals buffer.
+    #[inline(always)]
+    fn move_block(&mut self, s: usize, l: &StateMatrix) {
+        let r = self.range(s);
+        let n = self.cloud.len();
+        let e: [&[f32]; 4] = std::array::from_fn(|k| &self.normals[k * n + r.start..k * n + r.end]);
+        let c = &mut self.cloud;
+        add_correlated(
+            [
+                &mut c.x[r.clone()],
+                &mut c.y[r.clone()],
+                &mut c.vx[r.clone()],
+                &mut c.vy[r.clone()],
+            ],
+            e,
+            l,
+        );
+    }
+
+    /// When the effective sample size is below the threshold (step 6): resample, and set
+    /// each side's kernel from its moments before resampling, to be drawn with the next
+    /// propagation.
+    fn resample_if_due(&mut self, config: &PfConfig, rng: &mut ParticleRng) {
+        if self.cloud.ess < config.resample_fraction * self.cloud.len() as f64 {
+            let before = self.sides;
+            self.resample(rng);
+            self.kernel(&before, config, rng, true);
+        }
+    }
+
+    /// Systematic resampling with the sides kept as blocks; weights `1 / N`.
+    #[inline(always)]
     fn resample(&mut self, rng: &mut ParticleRng) {
         let c = &mut self.cloud;
-        let n = c.len();
-        let nf = n as f64;
-        let u = rng.uniform();
-        let mut j = 0;
-        let mut cum = c.w[0];
+        let nf = c.len() as f64;
+        let shift = rng.uniform();
         let [sx, sy, svx, svy] = &mut self.scratch;
-        for k in 0..n {
-            let target = (u + k as f64) / nf;
-            while cum < target && j + 1 < n {
-                j += 1;
-                cum += c.w[j];
-            }
-            sx[k] = c.x[j];
-            sy[k] = c.y[j];
-            svx[k] = c.vx[j];
-            svy[k] = c.vy[j];
-            self.labels[k] = self.starboard[j];
-        }
+        self.split = resample_split(
+            [&c.x, &c.y, &c.vx, &c.vy],
+            &c.w,
+            shift,
+            self.split,
+            &mut self.marks,
+            [sx, sy, svx, svy],
+        );
         std::mem::swap(&mut c.x, sx);
         std::mem::swap(&mut c.y, sy);
         std::mem::swap(&mut c.vx, svx);
         std::mem::swap(&mut c.vy, svy);
-        std::mem::swap(&mut self.starboard, &mut self.labels);
         c.w.fill(1.0 / nf);
         c.logw.fill(-nf.ln());
         c.ess = nf;
     }
 
-    /// The regularisation kernel, per side: `x += h D_s e` (or the shrunk form
-    /// `a x + (1 - a) m_s + h D_s e`, `a = sqrt(1 - h^2)`), `D_s D_s^T` the covariance and
-    /// `m_s` the mean of `before[s]` (port, starboard) for the particles labelled `s`. A
-    /// side without moments (no weight) has no particle left; one whose covariance has no
-    /// factor (a handful of particles) is not moved.
+    /// The kernel per side (step 6): bandwidth `h_s` for the side's count, covariance from
+    /// `before[s]` (with the jitter floor below [`ESS_MIN`]), the shrinkage applied now;
+    /// the Gaussian move drawn with the next propagation (`deferred`) or now.
+    #[inline(always)]
     fn kernel(
         &mut self,
-        before: &[Option<GaussianState>; 2],
-        h: f64,
-        shrink: bool,
+        before: &[Option<SideMoments>; 2],
+        config: &PfConfig,
         rng: &mut ParticleRng,
-    ) -> crate::Result<()> {
-        let factors: [Option<(StateMatrix, StateVector)>; 2] = std::array::from_fn(|s| {
-            before[s].and_then(|g| {
-                cholesky(g.cov, "line-array particle filter: kernel covariance")
-                    .ok()
-                    .map(|c| (c.l() * h, g.mean))
-            })
-        });
-        let c = &mut self.cloud;
-        let n = c.len();
-        rng.fill_normals(&mut self.normals);
-        let (e0, rest) = self.normals.split_at(n);
-        let (e1, rest) = rest.split_at(n);
-        let (e2, e3) = rest.split_at(n);
-        let a_shrink = (1.0 - h * h).max(0.0).sqrt();
-        for i in 0..n {
-            let Some((l, m)) = &factors[usize::from(self.starboard[i])] else {
+        deferred: bool,
+    ) {
+        let mut moves: [Option<StateMatrix>; 2] = [None, None];
+        for s in 0..2 {
+            let r = self.range(s);
+            let Some(m) = before[s] else { continue };
+            if r.is_empty() {
                 continue;
-            };
-            if shrink {
-                c.x[i] = a_shrink * c.x[i] + (1.0 - a_shrink) * m[0];
-                c.y[i] = a_shrink * c.y[i] + (1.0 - a_shrink) * m[1];
-                c.vx[i] = a_shrink * c.vx[i] + (1.0 - a_shrink) * m[2];
-                c.vy[i] = a_shrink * c.vy[i] + (1.0 - a_shrink) * m[3];
             }
-            let (a, b, cc, d) = (
-                f64::from(e0[i]),
-                f64::from(e1[i]),
-                f64::from(e2[i]),
-                f64::from(e3[i]),
-            );
-            c.x[i] += l[(0, 0)] * a;
-            c.y[i] += l[(1, 0)] * a + l[(1, 1)] * b;
-            c.vx[i] += l[(2, 0)] * a + l[(2, 1)] * b + l[(2, 2)] * cc;
-            c.vy[i] += l[(3, 0)] * a + l[(3, 1)] * b + l[(3, 2)] * cc + l[(3, 3)] * d;
+            let h = bandwidth(config.bandwidth_factor, r.len());
+            if h <= 0.0 {
+                continue;
+            }
+            let mut cov = m.state.cov;
+            if m.ess < ESS_MIN {
+                cov += self.q_last;
+            }
+            if Chol::new(&cov).is_none() {
+                continue;
+            }
+            if config.shrink {
+                let a = (1.0 - h * h).max(0.0).sqrt();
+                let c = &mut self.cloud;
+                let cols = [&mut c.x, &mut c.y, &mut c.vx, &mut c.vy];
+                for (k, col) in cols.into_iter().enumerate() {
+                    let b = (1.0 - a) * m.state.mean[k];
+                    for v in &mut col[r.clone()] {
+                        *v = a * *v + b;
+                    }
+                }
+            }
+            moves[s] = Some(cov * (h * h));
         }
-        Ok(())
+        if deferred {
+            self.pending = moves;
+            return;
+        }
+        let factors = moves.map(|k| k.and_then(|k| Chol::new(&k)));
+        if factors.iter().any(Option::is_some) {
+            rng.fill_normals(&mut self.normals);
+            for (s, f) in factors.iter().enumerate() {
+                if let Some(f) = f {
+                    self.move_block(s, f.l());
+                }
+            }
+        }
     }
 
-    /// The weighted mean and covariance of the particles with label `starboard` (weights
-    /// renormalised over them), or `None` if they carry no weight.
-    fn side_moments(&self, starboard: bool) -> Option<GaussianState> {
-        let c = &self.cloud;
-        let mut wsum = 0.0;
-        let mut mean = StateVector::zeros();
-        for i in 0..c.len() {
-            if self.starboard[i] == starboard {
-                let w = c.w[i];
-                wsum += w;
-                mean += StateVector::new(c.x[i], c.y[i], c.vx[i], c.vy[i]) * w;
-            }
-        }
-        if wsum.is_nan() || wsum <= 0.0 {
+    /// The weighted moments of side `s` (weights renormalised over it), or `None` if it
+    /// has no particle, no weight, or non-finite moments.
+    fn side_moments(&self, s: usize) -> Option<SideMoments> {
+        let r = self.range(s);
+        if r.is_empty() {
             return None;
         }
-        mean /= wsum;
-        let mut cov = StateMatrix::zeros();
-        for i in 0..c.len() {
-            if self.starboard[i] == starboard {
-                let d = StateVector::new(c.x[i], c.y[i], c.vx[i], c.vy[i]) - mean;
-                cov += d * d.transpose() * (c.w[i] / wsum);
-            }
+        let c = &self.cloud;
+        let w = &c.w[r.clone()];
+        let weight = sum4(w);
+        if weight.is_nan() || weight < SIDE_WEIGHT_MIN {
+            return None;
         }
-        let g = GaussianState { mean, cov };
-        g.check_finite("line-array particle filter: side moments")
+        let ess = weight * weight / dot4(w, w);
+        let i0 = r.start;
+        let o = [c.x[i0], c.y[i0], c.vx[i0], c.vy[i0]];
+        let cols = [
+            &c.x[r.clone()],
+            &c.y[r.clone()],
+            &c.vx[r.clone()],
+            &c.vy[r.clone()],
+        ];
+        let acc = super::simd::moment_sums(cols, w, o);
+        let inv = 1.0 / weight;
+        let v: [f64; 14] =
+            std::array::from_fn(|k| ((acc[k][0] + acc[k][1]) + (acc[k][2] + acc[k][3])) * inv);
+        let m = [v[0], v[1], v[2], v[3]];
+        let second = [
+            [v[4], v[5], v[6], v[7]],
+            [v[5], v[8], v[9], v[10]],
+            [v[6], v[9], v[11], v[12]],
+            [v[7], v[10], v[12], v[13]],
+        ];
+        let state = GaussianState {
+            mean: StateVector::new(o[0] + m[0], o[1] + m[1], o[2] + m[2], o[3] + m[3]),
+            cov: StateMatrix::from_fn(|i, j| second[i][j] - m[i] * m[j]),
+        };
+        state
+            .check_finite("line-array particle filter: side moments")
             .ok()
-            .map(|()| g)
+            .map(|()| SideMoments { weight, ess, state })
     }
 
-    /// The output point: weights, side moments (the last ones kept for a side with no
-    /// weight), the moments of the whole set, in east-north.
+    /// The output point: the starboard block's weight, the side moments (the last ones
+    /// kept for a side with no weight), their MMSE merge (checked positive definite), in
+    /// east-north.
     fn point(
         &self,
         frame: &AxisFrame,
@@ -363,28 +645,51 @@ impl ConeCloud {
         innovation: Option<Innovation<1>>,
         last: &mut [GaussianState; 2],
     ) -> crate::Result<SidePoint> {
-        let c = &self.cloud;
-        let p_starboard: f64 =
-            c.w.iter()
-                .zip(&self.starboard)
-                .filter(|(_, s)| **s)
-                .map(|(w, _)| w)
-                .sum::<f64>()
-                .clamp(0.0, 1.0);
-        if let Some(g) = self.side_moments(false) {
-            last[0] = g;
+        let [port, stbd] = self.sides;
+        let wp = port.map_or(0.0, |m| m.weight);
+        let ws = stbd.map_or(0.0, |m| m.weight);
+        let total = wp + ws;
+        if total.is_nan() || total <= 0.0 {
+            return Err(Error::NonFinite {
+                context: "line-array particle filter: side weights".into(),
+            });
         }
-        if let Some(g) = self.side_moments(true) {
-            last[1] = g;
+        let mut merged_mean = StateVector::zeros();
+        for m in self.sides.iter().flatten() {
+            merged_mean += m.state.mean * (m.weight / total);
         }
-        let merged = c.moments("line-array particle filter: weighted moments")?;
+        let mut merged_cov = StateMatrix::zeros();
+        for m in self.sides.iter().flatten() {
+            let d = m.state.mean - merged_mean;
+            merged_cov += (m.state.cov + d * d.transpose()) * (m.weight / total);
+        }
+        let merged = GaussianState {
+            mean: merged_mean,
+            cov: merged_cov,
+        };
+        merged.check_finite("line-array particle filter: weighted moments")?;
+        check_spd(&merged.cov, "line-array particle filter: weighted moments")?;
+        if let Some(m) = port {
+            last[0] = m.state;
+        }
+        if let Some(m) = stbd {
+            last[1] = m.state;
+        }
         Ok(SidePoint {
             t_s,
             merged: frame.world_of(&merged),
             port: frame.world_of(&last[0]),
             starboard: frame.world_of(&last[1]),
-            p_starboard,
+            p_starboard: (ws / total).clamp(0.0, 1.0),
             innovation,
         })
     }
+}
+
+/// The optimal bandwidth of the Gaussian kernel for `count` particles in `n = 4`
+/// dimensions, times `factor`: `factor (4 / (count (n + 2)))^(1 / (n + 4))` (Musso et al.
+/// 2001, eq. (2.7); Ristic et al. 2004, eq. (3.38)).
+fn bandwidth(factor: f64, count: usize) -> f64 {
+    let n = N_DIM as f64;
+    factor * (4.0 / (count as f64 * (n + 2.0))).powf(1.0 / (n + 4.0))
 }
