@@ -187,9 +187,9 @@ pub(crate) fn max_tempered(l: &[f64], ll: &[f64], s: f64) -> f64 {
     rl.iter().zip(rll).fold(m, |m, (a, b)| m.max(a + s * b))
 }
 
-/// The effective sample size `(sum v)^2 / sum v^2` of the weights `v_i = exp(l_i + s ll_i
-/// - max)` (the set's log-weights `l` with the log-likelihoods `ll` tempered by `s`),
-/// without storing them.
+/// The effective sample size `(sum v)^2 / sum v^2` of the weights
+/// `v_i = exp(l_i + s ll_i - max)` (the set's log-weights `l` with the log-likelihoods `ll`
+/// tempered by `s`), without storing them.
 #[inline(always)]
 pub(crate) fn tempered_ess(l: &[f64], ll: &[f64], s: f64) -> f64 {
     let m = max_tempered(l, ll, s);

@@ -1,7 +1,7 @@
 //! The particle filter on a line array's conical angles: one particle set over both sides
-//! of the array (docs/tracking.md, *The particle filter on cones*), in the structure of
-//! arrays of [`super::ParticleFilter`] (its initial draws, normalisation, normals and
-//! moment sums), with the loops of `cone_soa.rs`.
+//! of the array (docs/tracking.md, *Trackers that handle both sides natively*), in the
+//! structure of arrays of [`super::ParticleFilter`] (its initial draws, normalisation,
+//! normals and moment sums), with the loops of `cone_soa.rs`.
 //!
 //! # Initiation: mirror pairs, the sides as two blocks
 //!
