@@ -143,7 +143,6 @@ fn pf_pair(c: &mut Criterion<ThreadCpuTime>) {
     });
 }
 
-criterion_group!(benches, line_array);
 criterion_group! {
     name = pf_benches;
     config = Criterion::default().with_measurement(ThreadCpuTime);
