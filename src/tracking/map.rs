@@ -243,6 +243,26 @@ impl SampleModel {
         }
     }
 
+    /// The residual `z - h(x)` alone (the value of [`SampleModel::residual`], without the
+    /// Jacobian: what the costs need); `None` as there.
+    #[inline(always)]
+    fn residual_value(&self, z: f64, x: &StateVector, min_r2: f64) -> Option<f64> {
+        let (sx, sy) = match self {
+            SampleModel::Bearing(m) => (m.sensor.x, m.sensor.y),
+            SampleModel::Cone(m) => (m.sensor.x, m.sensor.y),
+        };
+        let dx = x[0] - sx;
+        let dy = x[1] - sy;
+        let r2 = dx * dx + dy * dy;
+        if !(r2 > min_r2.max(1e-12) && r2.is_finite()) {
+            return None;
+        }
+        Some(match self {
+            SampleModel::Bearing(_) => units::wrap_pi(z - crate::fastmath::atan2(dy, dx)),
+            SampleModel::Cone(m) => z - m.predict(x)[0],
+        })
+    }
+
     /// The residual `z - h(x)` (wrapped for a bearing) and the position part of the
     /// Jacobian `H` at `x`; `None` if the target is closer to the sensor than
     /// `sqrt(min_r2)` (or on it).
@@ -373,18 +393,27 @@ impl<'a> MapRun<'a> {
         }
     }
 
-    /// The cost of the CV trajectory from `x0` without building it (prior and bearings).
-    fn cv_cost(&self, x0: &StateVector) -> f64 {
+    /// The cost of the CV trajectory from `x0` without building it (prior and bearings),
+    /// or `+inf` as soon as the partial sum reaches `bound` (every term is `>= 0`, so such
+    /// a hypothesis cannot score below `bound`: the grid's choice is the same as with every
+    /// cost summed in full).
+    fn cv_cost(&self, x0: &StateVector, bound: f64) -> f64 {
         let d = x0 - self.m0;
         let mut j = 0.5 * d.dot(&self.p0chol.solve(&d));
+        if j >= bound {
+            return f64::INFINITY;
+        }
         let mut x = *x0;
         for s in &self.samples {
             x[0] += s.dt * x[2];
             x[1] += s.dt * x[3];
-            match s.model.residual(s.z, &x, self.min_r2) {
-                Some((r, _)) => {
+            match s.model.residual_value(s.z, &x, self.min_r2) {
+                Some(r) => {
                     let r = r / s.model.sd_rad();
                     j += 0.5 * r * r;
+                    if j >= bound {
+                        return f64::INFINITY;
+                    }
                 }
                 None => return f64::INFINITY,
             }
@@ -412,7 +441,7 @@ impl<'a> MapRun<'a> {
                         continue;
                     }
                     let x0 = StateVector::new(pos.x, pos.y, sp * dir.x, sp * dir.y);
-                    let j = self.cv_cost(&x0);
+                    let j = self.cv_cost(&x0, best.map_or(f64::INFINITY, |(_, b)| b));
                     if j.is_finite() && best.is_none_or(|(_, b)| j < b) {
                         best = Some((x0, j));
                     }
@@ -495,7 +524,7 @@ impl<'a> MapRun<'a> {
             });
         }
         // The Laplace covariance at the solution.
-        self.forward(&best)?;
+        self.forward(&best, true)?;
         let cov = self.pf[k];
         check_spd(&cov, "batch MAP: Laplace covariance")?;
         let summary = GaussianState::new(best[k], cov);

@@ -73,6 +73,7 @@ impl MotionModel for NearlyConstantVelocity {
 
     /// `F P F^T + Q` in closed form: with blocks `P = [[A, B], [B^T, C]]`,
     /// `F P F^T = [[A + T(B + B^T) + T^2 C, B + T C], [B^T + T C, C]]`.
+    #[inline]
     fn predict_covariance(&self, _x: &StateVector, p: &StateMatrix, dt: f64) -> StateMatrix {
         // F P F^T + Q written out for F = [I, dt I; 0, I] on the upper triangle and mirrored:
         // the result is exactly symmetric (each entry computed once), 10 entries instead of

@@ -183,29 +183,42 @@ impl<const N: usize> Chol<N> {
     }
 
     /// `A^-1 B` by forward and back substitution.
+    ///
+    /// The columns of `B` are solved side by side (the column index innermost, on a
+    /// row-major copy, so that a multi-column solve vectorises across the columns); each
+    /// column sees exactly the operations of its own substitution, in the same order, so
+    /// the result is the same bits as solving the columns one at a time.
     #[inline]
     pub fn solve<const C: usize>(&self, b: &SMatrix<f64, N, C>) -> SMatrix<f64, N, C> {
         let l = &self.l;
-        let mut x = *b;
-        for c in 0..C {
-            // L y = b
-            for i in 0..N {
-                let mut s = x[(i, c)];
-                for k in 0..i {
-                    s -= l[(i, k)] * x[(k, c)];
+        let mut x: [[f64; C]; N] = std::array::from_fn(|i| std::array::from_fn(|c| b[(i, c)]));
+        // L y = b
+        for i in 0..N {
+            for k in 0..i {
+                let lik = l[(i, k)];
+                let xk = x[k];
+                for c in 0..C {
+                    x[i][c] -= lik * xk[c];
                 }
-                x[(i, c)] = s * self.inv_diag[i];
             }
-            // L^T x = y
-            for i in (0..N).rev() {
-                let mut s = x[(i, c)];
-                for k in i + 1..N {
-                    s -= l[(k, i)] * x[(k, c)];
-                }
-                x[(i, c)] = s * self.inv_diag[i];
+            for v in x[i].iter_mut() {
+                *v *= self.inv_diag[i];
             }
         }
-        x
+        // L^T x = y
+        for i in (0..N).rev() {
+            for k in i + 1..N {
+                let lki = l[(k, i)];
+                let xk = x[k];
+                for c in 0..C {
+                    x[i][c] -= lki * xk[c];
+                }
+            }
+            for v in x[i].iter_mut() {
+                *v *= self.inv_diag[i];
+            }
+        }
+        SMatrix::<f64, N, C>::from_fn(|i, c| x[i][c])
     }
 
     /// `A^-1`.

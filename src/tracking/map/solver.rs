@@ -16,8 +16,8 @@ impl MapRun<'_> {
                 let w = x - propagate(&traj[i], s.dt);
                 j += 0.5 * w.dot(&qc.solve(&w));
             }
-            match s.model.residual(s.z, x, self.min_r2) {
-                Some((r, _)) => {
+            match s.model.residual_value(s.z, x, self.min_r2) {
+                Some(r) => {
                     let r = r / s.model.sd_rad();
                     j += 0.5 * r * r;
                 }
@@ -37,20 +37,21 @@ impl MapRun<'_> {
     }
 
     /// The forward Kalman pass linearised about `lin`: fills `xp, pp, xf, pf` (the last
-    /// filtered covariance is the Laplace covariance of `x_k` when `lin` is the MAP).
-    pub(super) fn forward(&mut self, lin: &[StateVector]) -> Result<()> {
+    /// filtered covariance is the Laplace covariance of `x_k` when `lin` is the MAP), and,
+    /// if `evidence`, the Laplace log-evidence (the Gauss-Newton steps do not need it).
+    pub(super) fn forward(&mut self, lin: &[StateVector], evidence: bool) -> Result<()> {
         let k = self.samples.len();
-        self.xp.clear();
-        self.pp.clear();
-        self.xf.clear();
-        self.pf.clear();
-        self.xp.push(self.m0);
-        self.pp.push(self.p0);
-        self.xf.push(self.m0);
-        self.pf.push(self.p0);
+        // Every entry is written below (index 0 here, i + 1 in step i).
+        self.xp.resize(k + 1, StateVector::zeros());
+        self.pp.resize(k + 1, StateMatrix::zeros());
+        self.xf.resize(k + 1, StateVector::zeros());
+        self.pf.resize(k + 1, StateMatrix::zeros());
+        self.xp[0] = self.m0;
+        self.pp[0] = self.p0;
+        self.xf[0] = self.m0;
+        self.pf[0] = self.p0;
         let mut log_evidence = 0.0;
-        for i in 0..k {
-            let s = self.samples[i];
+        for (i, s) in self.samples.iter().enumerate() {
             let xm = propagate(&self.xf[i], s.dt);
             // F P F^T in the NCV closed form (exactly symmetric), plus Q_j.
             let pm = DETERMINISTIC.predict_covariance(&xm, &self.pf[i], s.dt) + s.q;
@@ -76,25 +77,34 @@ impl MapRun<'_> {
                     context: "batch MAP: innovation variance".to_string(),
                 });
             }
-            log_evidence -= 0.5 * (nu * nu / sv + (std::f64::consts::TAU * sv).ln());
+            if evidence {
+                log_evidence -= 0.5 * (nu * nu / sv + (std::f64::consts::TAU * sv).ln());
+            }
             let kg = ph / sv;
             let xu = xm + kg * nu;
             // Joseph form with A = I - K H in its rank-one form (as in the EKF):
-            // A P = P - K (P H^T)^T, then (A P) A^T = A P - ((A P) H^T) K^T, plus K R K^T.
-            let ap = pm - kg * ph.transpose();
+            // A P = P - K (P H^T)^T, then (A P) A^T = A P - ((A P) H^T) K^T, plus K R K^T,
+            // symmetrised; written entry by entry (the same operations, in the same order,
+            // as the matrix expressions `pm - kg ph^T`, `ap - aph kg^T + (kg kg^T) r` and
+            // `(u + u^T) 0.5`).
+            let ap = StateMatrix::from_fn(|i, j| pm[(i, j)] - kg[i] * ph[j]);
             let aph = StateVector::new(
                 ap[(0, 0)] * h[0] + ap[(0, 1)] * h[1],
                 ap[(1, 0)] * h[0] + ap[(1, 1)] * h[1],
                 ap[(2, 0)] * h[0] + ap[(2, 1)] * h[1],
                 ap[(3, 0)] * h[0] + ap[(3, 1)] * h[1],
             );
-            let pu = symmetrise(&(ap - aph * kg.transpose() + kg * kg.transpose() * r));
-            self.xp.push(xm);
-            self.pp.push(pm);
-            self.xf.push(xu);
-            self.pf.push(pu);
+            let u =
+                StateMatrix::from_fn(|i, j| (ap[(i, j)] - aph[i] * kg[j]) + (kg[i] * kg[j]) * r);
+            let pu = StateMatrix::from_fn(|i, j| (u[(i, j)] + u[(j, i)]) * 0.5);
+            self.xp[i + 1] = xm;
+            self.pp[i + 1] = pm;
+            self.xf[i + 1] = xu;
+            self.pf[i + 1] = pu;
         }
-        self.log_evidence = log_evidence;
+        if evidence {
+            self.log_evidence = log_evidence;
+        }
         Ok(())
     }
 
@@ -105,7 +115,7 @@ impl MapRun<'_> {
         lin: &[StateVector],
         out: &mut Vec<StateVector>,
     ) -> Result<()> {
-        self.forward(lin)?;
+        self.forward(lin, false)?;
         let k = self.samples.len();
         out.clear();
         out.resize(k + 1, StateVector::zeros());
