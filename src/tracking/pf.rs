@@ -249,6 +249,7 @@ impl TrackerRun for PfRun {
 
 mod cloud;
 pub mod cones;
+mod fused;
 mod rng;
 mod simd;
 use cloud::ParticleCloud;

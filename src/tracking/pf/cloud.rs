@@ -28,7 +28,7 @@ pub(crate) struct ParticleCloud {
     /// [`ParticleRng`]).
     noise: Vec<f32>,
     /// Scratch: residuals, and the copies made by resampling.
-    scratch: [Vec<f64>; 4],
+    pub(super) scratch: [Vec<f64>; 4],
     /// Scratch for resampling: `marks[k]` counts the particles whose copies end at `k`.
     marks: Vec<u32>,
     /// Effective sample size after the last normalisation.
@@ -62,6 +62,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// `sum_i w_i (a_i - m)^2` with four partial sums (see [`dot`]).
+#[cfg(test)]
 #[inline(always)]
 fn weighted_sq_dev(a: &[f64], w: &[f64], m: f64) -> f64 {
     let mut acc = [0.0f64; 4];
@@ -286,8 +287,9 @@ impl ParticleCloud {
 
     /// Adds the bearing log-likelihood of `z` (taken at `sensor`, noise `sd`) to every
     /// log-weight (step 2), and returns the innovation from the predicted-measurement
-    /// moments (as [`ParticleFilter`] describes). Does not normalise.
-    #[inline(always)]
+    /// moments (as [`ParticleFilter`] describes). Does not normalise. The reference for
+    /// the fused update ([`ParticleCloud::update_bearing`]), which the filter runs.
+    #[cfg(test)]
     pub(crate) fn weight_bearing(
         &mut self,
         z: f64,
@@ -340,9 +342,7 @@ impl ParticleCloud {
         rng: &mut ParticleRng,
     ) -> Result<(Innovation<1>, GaussianState)> {
         self.propagate(motion, dt, rng);
-        let innovation = self.weight_bearing(z, sensor, sd)?;
-        let summary = self.finish_update(config, rng)?;
-        Ok((innovation, summary))
+        self.update_bearing(config, (z, sensor, sd), rng)
     }
 
     /// Adds `loglik(x, y, vx, vy)` to every log-weight (a general likelihood; the tests'
@@ -390,9 +390,21 @@ impl ParticleCloud {
     /// `E[d d^T] - E[d] E[d]^T` loses only a digit or two).
     #[inline(always)]
     pub(crate) fn moments(&self, context: &str) -> Result<GaussianState> {
-        let (x0, y0, u0, v0) = (self.x[0], self.y[0], self.vx[0], self.vy[0]);
+        let o = [self.x[0], self.y[0], self.vx[0], self.vy[0]];
         let cols = [&self.x[..], &self.y[..], &self.vx[..], &self.vy[..]];
-        let acc = super::simd::moment_sums(cols, &self.w, [x0, y0, u0, v0]);
+        let acc = super::simd::moment_sums(cols, &self.w, o);
+        Self::moments_from_sums(&acc, o, context)
+    }
+
+    /// The weighted mean and covariance from the lanes of [`super::simd::moment_sums`]
+    /// about the origin `o` (the first particle), checked as [`ParticleCloud::moments`]
+    /// describes.
+    #[inline(always)]
+    pub(super) fn moments_from_sums(
+        acc: &[[f64; 4]; 14],
+        [x0, y0, u0, v0]: [f64; 4],
+        context: &str,
+    ) -> Result<GaussianState> {
         let s: [f64; 14] =
             std::array::from_fn(|k| (acc[k][0] + acc[k][1]) + (acc[k][2] + acc[k][3]));
         let m = [s[0], s[1], s[2], s[3]];
@@ -413,23 +425,37 @@ impl ParticleCloud {
     }
 
     /// Steps 3 to 5 after the weighting: normalise, summarise, and resample and regularise
-    /// if the ESS is below the threshold. Returns the summary (step 4).
-    #[inline(always)]
+    /// if the ESS is below the threshold. Returns the summary (step 4). (The bearing
+    /// filter runs the fused [`ParticleCloud::update_bearing`].)
+    #[cfg(test)]
     pub(crate) fn finish_update(
         &mut self,
         config: &PfConfig,
         rng: &mut ParticleRng,
     ) -> Result<GaussianState> {
-        let ess = self.normalise()?;
+        self.normalise()?;
         let summary = self.moments("particle filter: weighted moments")?;
-        if ess < config.resample_fraction * self.len() as f64 {
+        self.resample_if_due(config, &summary, rng)?;
+        Ok(summary)
+    }
+
+    /// Step 5: resample and regularise if the ESS is below the threshold (`summary`: the
+    /// weighted moments before resampling).
+    #[inline(always)]
+    pub(super) fn resample_if_due(
+        &mut self,
+        config: &PfConfig,
+        summary: &GaussianState,
+        rng: &mut ParticleRng,
+    ) -> Result<()> {
+        if self.ess < config.resample_fraction * self.len() as f64 {
             self.resample_systematic(rng);
             let h = config.bandwidth();
             if h > 0.0 {
-                self.regularise(&summary, h, config.shrink)?;
+                self.regularise(summary, h, config.shrink)?;
             }
         }
-        Ok(summary)
+        Ok(())
     }
 
     /// Systematic resampling (Kitagawa 1996): one uniform `u0 ~ U[0, 1/N)`; the `k`-th new

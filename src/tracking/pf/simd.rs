@@ -50,6 +50,114 @@ pub(crate) fn moment_sums(cols: [&[f64]; 4], w: &[f64], o: [f64; 4]) -> [[f64; 4
     acc
 }
 
+/// The normalisation of the weights fused with the moment sums (the third pass of
+/// [`ParticleCloud::update_bearing`]): for every particle `w <- w inv`, `logw <- logw -
+/// shift`, then the terms of [`moment_sums`] with the new weight. Returns the moment sums
+/// (all particles) and the four-lane partial sums of `w^2` over the first `4 floor(n / 4)`
+/// particles (the caller adds the remainder's, as `dot` in `cloud.rs` does). The same bits
+/// as the separate loops, with or without AVX2.
+pub(crate) fn scale_and_moment_sums(
+    cols: [&[f64]; 4],
+    w: &mut [f64],
+    logw: &mut [f64],
+    inv: f64,
+    shift: f64,
+    o: [f64; 4],
+) -> ([[f64; 4]; 14], [f64; 4]) {
+    let n = w.len();
+    assert!(cols.iter().all(|c| c.len() == n) && logw.len() == n);
+    let n4 = n / 4 * 4;
+    let mut acc = [[0.0f64; 4]; 14];
+    let mut sq = [0.0f64; 4];
+    #[cfg(target_arch = "x86_64")]
+    let done = if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor supports AVX2 (checked just above); the columns, `w` and
+        // `logw` have `n >= n4` elements (asserted above).
+        unsafe { scale_and_moment_sums_avx2(cols, w, logw, inv, shift, o, n4, &mut acc, &mut sq) };
+        n4
+    } else {
+        0
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let done = 0;
+    for i in done..n {
+        w[i] *= inv;
+        logw[i] -= shift;
+        if i < n4 {
+            sq[i % 4] += w[i] * w[i];
+        }
+        let d = [
+            cols[0][i] - o[0],
+            cols[1][i] - o[1],
+            cols[2][i] - o[2],
+            cols[3][i] - o[3],
+        ];
+        add_particle(&mut acc, i % 4, d, w[i]);
+    }
+    (acc, sq)
+}
+
+/// The first `n4` particles of [`scale_and_moment_sums`] with AVX2 (as
+/// [`moment_sums_avx2`], one register per row).
+///
+/// # Safety
+/// The processor must support AVX2, and every column, `w` and `logw` must have at least
+/// `n4` elements, `n4` a multiple of 4.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn scale_and_moment_sums_avx2(
+    cols: [&[f64]; 4],
+    w: &mut [f64],
+    logw: &mut [f64],
+    inv: f64,
+    shift: f64,
+    o: [f64; 4],
+    n4: usize,
+    out: &mut [[f64; 4]; 14],
+    sq: &mut [f64; 4],
+) {
+    use std::arch::x86_64::{
+        __m256d, _mm256_add_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_setzero_pd,
+        _mm256_storeu_pd, _mm256_sub_pd,
+    };
+    // SAFETY (the whole body): AVX2 is available (the caller's promise), and every load and
+    // store touches four elements at `j < n4 <= len`.
+    unsafe {
+        let ov: [__m256d; 4] = std::array::from_fn(|k| _mm256_set1_pd(o[k]));
+        let (invv, shiftv) = (_mm256_set1_pd(inv), _mm256_set1_pd(shift));
+        let mut acc = [_mm256_setzero_pd(); 14];
+        let mut sqv = _mm256_setzero_pd();
+        let mut j = 0;
+        while j < n4 {
+            let wv = _mm256_mul_pd(_mm256_loadu_pd(w.as_ptr().add(j)), invv);
+            _mm256_storeu_pd(w.as_mut_ptr().add(j), wv);
+            let lv = _mm256_sub_pd(_mm256_loadu_pd(logw.as_ptr().add(j)), shiftv);
+            _mm256_storeu_pd(logw.as_mut_ptr().add(j), lv);
+            sqv = _mm256_add_pd(sqv, _mm256_mul_pd(wv, wv));
+            let d: [__m256d; 4] = std::array::from_fn(|k| {
+                _mm256_sub_pd(_mm256_loadu_pd(cols[k].as_ptr().add(j)), ov[k])
+            });
+            let wd: [__m256d; 4] = std::array::from_fn(|k| _mm256_mul_pd(wv, d[k]));
+            for k in 0..4 {
+                acc[k] = _mm256_add_pd(acc[k], wd[k]);
+            }
+            let mut k = 4;
+            for (a, &wa) in wd.iter().enumerate() {
+                for &db in &d[a..] {
+                    acc[k] = _mm256_add_pd(acc[k], _mm256_mul_pd(wa, db));
+                    k += 1;
+                }
+            }
+            j += 4;
+        }
+        for (row, v) in out.iter_mut().zip(acc) {
+            _mm256_storeu_pd(row.as_mut_ptr(), v);
+        }
+        _mm256_storeu_pd(sq.as_mut_ptr(), sqv);
+    }
+}
+
 /// Adds one particle's terms to lane `l` (see [`moment_sums`]).
 #[inline(always)]
 fn add_particle(acc: &mut [[f64; 4]; 14], l: usize, d: [f64; 4], w: f64) {

@@ -331,3 +331,53 @@ fn converges_to_the_kalman_filter_like_n_to_the_minus_half() {
         );
     }
 }
+
+/// The fused three-pass bearing update (`update_bearing`, what the filter runs) gives the
+/// same bits as the separate passes it replaces (`weight_bearing`, then `finish_update`:
+/// normalise, moments, resampling), step by step: innovations, summaries, weights,
+/// log-weights, ESS and particles (an odd particle count, so that the loops' remainders
+/// run too; resampling happens along the way).
+#[test]
+fn fused_update_gives_the_same_bits_as_the_separate_passes() {
+    let b = bearings();
+    let prior = BearingPrior::literature(6000.0, 2.0, 0.02);
+    let motion = NearlyConstantVelocity::new(1e-6).unwrap();
+    for particles in [1001, 1024] {
+        let config = PfConfig::with_particles(particles);
+        let start = prior.initiate(b[0].value[0], &b[0].model.sensor).unwrap();
+        let mut rng = ParticleRng::from_rng(&mut ChaCha8Rng::seed_from_u64(11));
+        let mut a = ParticleCloud::from_gaussian(&start, config.particles, &mut rng).unwrap();
+        let (mut c, mut rc) = (a.clone(), rng.clone());
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        let mut resampled = 0;
+        for w in b.windows(2) {
+            let dt = w[1].t_s - w[0].t_s;
+            let (z, sensor, sd) = (w[1].value[0], &w[1].model.sensor, w[1].model.sd_rad);
+            a.propagate(&motion, dt, &mut rng);
+            c.propagate(&motion, dt, &mut rc);
+            let (ia, sa) = a
+                .update_bearing(&config, (z, sensor, sd), &mut rng)
+                .unwrap();
+            let ic = c.weight_bearing(z, sensor, sd).unwrap();
+            let sc = c.finish_update(&config, &mut rc).unwrap();
+            assert_eq!(ia.value[0].to_bits(), ic.value[0].to_bits());
+            assert_eq!(ia.cov[(0, 0)].to_bits(), ic.cov[(0, 0)].to_bits());
+            assert_eq!(ia.nis.to_bits(), ic.nis.to_bits());
+            assert_eq!(bits(sa.mean.as_slice()), bits(sc.mean.as_slice()));
+            assert_eq!(bits(sa.cov.as_slice()), bits(sc.cov.as_slice()));
+            assert_eq!(a.ess.to_bits(), c.ess.to_bits());
+            for (p, q) in [
+                (&a.x, &c.x),
+                (&a.y, &c.y),
+                (&a.vx, &c.vx),
+                (&a.vy, &c.vy),
+                (&a.w, &c.w),
+                (&a.logw, &c.logw),
+            ] {
+                assert_eq!(bits(p), bits(q));
+            }
+            resampled += usize::from(a.ess == particles as f64);
+        }
+        assert!(resampled > 0, "no resampling in the test run");
+    }
+}
