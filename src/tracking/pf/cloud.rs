@@ -208,11 +208,18 @@ impl ParticleCloud {
     /// noise for component `k`) and `L` lower triangular.
     #[inline(always)]
     fn add_correlated_noise(&mut self, l: &StateMatrix, s: f64) {
+        self.add_correlated_noise_after(&(l * s), None);
+    }
+
+    /// `x^i += L e^i` as [`ParticleCloud::add_correlated_noise`] (with `s = 1`), after the
+    /// deterministic transition `x^i <- F(dt) x^i` when `dt` is given (position += `dt`
+    /// velocity, then the noise: the two moves in one pass).
+    #[inline(always)]
+    fn add_correlated_noise_after(&mut self, l: &StateMatrix, dt: Option<f64>) {
         let n = self.len();
         let (e0, rest) = self.noise.split_at(n);
         let (e1, rest) = rest.split_at(n);
         let (e2, e3) = rest.split_at(n);
-        let l = l * s;
         let (l00, l10, l11) = (l[(0, 0)], l[(1, 0)], l[(1, 1)]);
         let (l20, l21, l22) = (l[(2, 0)], l[(2, 1)], l[(2, 2)]);
         let (l30, l31, l32, l33) = (l[(3, 0)], l[(3, 1)], l[(3, 2)], l[(3, 3)]);
@@ -224,6 +231,10 @@ impl ParticleCloud {
             .zip(e0.iter().zip(e1).zip(e2.iter().zip(&e3[..n])));
         for (((x, y), (vx, vy)), ((&a, &b), (&c, &d))) in it {
             let (a, b, c, d) = (f64::from(a), f64::from(b), f64::from(c), f64::from(d));
+            if let Some(dt) = dt {
+                *x += dt * *vx;
+                *y += dt * *vy;
+            }
             *x += l00 * a;
             *y += l10 * a + l11 * b;
             *vx += l20 * a + l21 * b + l22 * c;
@@ -247,16 +258,17 @@ impl ParticleCloud {
             // The deferred kernel move and the process noise in one draw:
             // F (x + h D e) + L_Q w ~ F x + L_c e', L_c L_c^T = F (h^2 S) F^T + Q.
             let c = motion.predict_covariance(&StateVector::zeros(), &kernel, dt);
+            if let Some(chol) = super::super::state::Chol::new(&c) {
+                fill_normals(&mut self.noise, rng);
+                // x <- F x, then x += L_c e: one pass (the same operations per particle).
+                self.add_correlated_noise_after(chol.l(), Some(dt));
+                return;
+            }
             for (p, v) in self.x.iter_mut().zip(&self.vx) {
                 *p += dt * v;
             }
             for (p, v) in self.y.iter_mut().zip(&self.vy) {
                 *p += dt * v;
-            }
-            if let Some(chol) = super::super::state::Chol::new(&c) {
-                fill_normals(&mut self.noise, rng);
-                self.add_correlated_noise(chol.l(), 1.0);
-                return;
             }
             // A kernel covariance without a factor (it had one when it was set, so only
             // through rounding): fall back to the process noise alone.
@@ -472,26 +484,33 @@ impl ParticleCloud {
         let nf = n as f64;
         let step = 1.0 / nf;
         let shift = rng.uniform();
-        self.marks.fill(0);
+        let marks = &mut self.marks[..=n];
+        marks.fill(0);
         let mut cum = 0.0;
-        for &w in &self.w {
+        for &w in &self.w[..n] {
             cum += w;
             // ceil(y) for y in [0, n]: the truncation, plus one if it was inexact.
             let y = (cum * nf - shift).clamp(0.0, nf);
             let t = y as u32;
             let e = t + u32::from((t as f64) < y);
-            self.marks[e as usize] += 1;
+            // e <= n always (the `min` only lets the compiler drop the bounds check).
+            marks[(e as usize).min(n)] += 1;
         }
         let [sx, sy, svx, svy] = &mut self.scratch;
-        let mut j = 0u32;
-        let last = (n - 1) as u32;
-        for (k, &m) in self.marks[..n].iter().enumerate() {
-            j += m;
-            let i = j.min(last) as usize;
-            sx[k] = self.x[i];
-            sy[k] = self.y[i];
-            svx[k] = self.vx[i];
-            svy[k] = self.vy[i];
+        let (x, y, vx, vy) = (&self.x[..n], &self.y[..n], &self.vx[..n], &self.vy[..n]);
+        let mut j = 0usize;
+        let last = n - 1;
+        let it = marks[..n]
+            .iter()
+            .zip(sx[..n].iter_mut().zip(&mut sy[..n]))
+            .zip(svx[..n].iter_mut().zip(&mut svy[..n]));
+        for ((&m, (a, b)), (c, d)) in it {
+            j += m as usize;
+            let i = j.min(last);
+            *a = x[i];
+            *b = y[i];
+            *c = vx[i];
+            *d = vy[i];
         }
         std::mem::swap(&mut self.x, sx);
         std::mem::swap(&mut self.y, sy);
