@@ -150,8 +150,10 @@ impl MapConfig {
 /// course of `grid_courses` (uniform on the circle) and speeds `s_0 + s_s g'` (`g'` in
 /// `grid_speed_sds`, kept above 0.05 m/s), each scored by `J` (prior, bearings; no process
 /// term); the best is refined by the same Gauss-Newton iterations and the lower of the
-/// two minima is kept. (The grid costs one bearing evaluation per hypothesis and sample;
-/// the refinement one more solve.) Trajectories that pass within `min_range_m` of the
+/// two minima is kept. (The grid costs at most one bearing evaluation per hypothesis and
+/// sample, usually far fewer: every term of `J` is non-negative, so a hypothesis is dropped
+/// as soon as its partial sum reaches the best complete score so far, which cannot change
+/// the choice; the refinement costs one more solve.) Trajectories that pass within `min_range_m` of the
 /// sensor at any sample are infeasible (cost `+inf`): see [`MapConfig::min_range_m`].
 ///
 /// # Summary and innovation

@@ -153,8 +153,11 @@ impl PfConfig {
 /// `Vec<f64>`s), and the normals a step needs are drawn into a buffer first, so that the
 /// propagation, weighting and kernel loops are plain loops over slices that the compiler
 /// vectorises; the moment sums are written with AVX2 intrinsics where the processor has
-/// them (`src/tracking/pf/simd.rs`; the same bits as the portable loop); every buffer is
-/// allocated once per run. The exponential of the weights is a
+/// them (`src/tracking/pf/simd.rs`; the same bits as the portable loop); steps 2 to 4 run
+/// as three passes over the set (`src/tracking/pf/fused.rs`: the residuals with the
+/// log-weights, their maximum and the innovation's mean; the innovation's variance with
+/// the exponentials; the normalisation with the ESS and the moment sums), the same bits as
+/// one loop per quantity; every buffer is allocated once per run. The exponential of the weights is a
 /// branch-free polynomial (`exp_neg`, relative error below 1e-15) and the bearing uses
 /// [`crate::fastmath::atan2`] (2 ulp of the C library's, far below the 1e-3 rad of any
 /// bearing noise).
