@@ -28,7 +28,7 @@ pub(crate) struct ParticleCloud {
     /// [`ParticleRng`]).
     noise: Vec<f32>,
     /// Scratch: residuals, and the copies made by resampling.
-    scratch: [Vec<f64>; 4],
+    pub(super) scratch: [Vec<f64>; 4],
     /// Scratch for resampling: `marks[k]` counts the particles whose copies end at `k`.
     marks: Vec<u32>,
     /// Effective sample size after the last normalisation.
@@ -62,6 +62,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// `sum_i w_i (a_i - m)^2` with four partial sums (see [`dot`]).
+#[cfg(test)]
 #[inline(always)]
 fn weighted_sq_dev(a: &[f64], w: &[f64], m: f64) -> f64 {
     let mut acc = [0.0f64; 4];
@@ -207,11 +208,18 @@ impl ParticleCloud {
     /// noise for component `k`) and `L` lower triangular.
     #[inline(always)]
     fn add_correlated_noise(&mut self, l: &StateMatrix, s: f64) {
+        self.add_correlated_noise_after(&(l * s), None);
+    }
+
+    /// `x^i += L e^i` as [`ParticleCloud::add_correlated_noise`] (with `s = 1`), after the
+    /// deterministic transition `x^i <- F(dt) x^i` when `dt` is given (position += `dt`
+    /// velocity, then the noise: the two moves in one pass).
+    #[inline(always)]
+    fn add_correlated_noise_after(&mut self, l: &StateMatrix, dt: Option<f64>) {
         let n = self.len();
         let (e0, rest) = self.noise.split_at(n);
         let (e1, rest) = rest.split_at(n);
         let (e2, e3) = rest.split_at(n);
-        let l = l * s;
         let (l00, l10, l11) = (l[(0, 0)], l[(1, 0)], l[(1, 1)]);
         let (l20, l21, l22) = (l[(2, 0)], l[(2, 1)], l[(2, 2)]);
         let (l30, l31, l32, l33) = (l[(3, 0)], l[(3, 1)], l[(3, 2)], l[(3, 3)]);
@@ -223,6 +231,10 @@ impl ParticleCloud {
             .zip(e0.iter().zip(e1).zip(e2.iter().zip(&e3[..n])));
         for (((x, y), (vx, vy)), ((&a, &b), (&c, &d))) in it {
             let (a, b, c, d) = (f64::from(a), f64::from(b), f64::from(c), f64::from(d));
+            if let Some(dt) = dt {
+                *x += dt * *vx;
+                *y += dt * *vy;
+            }
             *x += l00 * a;
             *y += l10 * a + l11 * b;
             *vx += l20 * a + l21 * b + l22 * c;
@@ -246,16 +258,17 @@ impl ParticleCloud {
             // The deferred kernel move and the process noise in one draw:
             // F (x + h D e) + L_Q w ~ F x + L_c e', L_c L_c^T = F (h^2 S) F^T + Q.
             let c = motion.predict_covariance(&StateVector::zeros(), &kernel, dt);
+            if let Some(chol) = super::super::state::Chol::new(&c) {
+                fill_normals(&mut self.noise, rng);
+                // x <- F x, then x += L_c e: one pass (the same operations per particle).
+                self.add_correlated_noise_after(chol.l(), Some(dt));
+                return;
+            }
             for (p, v) in self.x.iter_mut().zip(&self.vx) {
                 *p += dt * v;
             }
             for (p, v) in self.y.iter_mut().zip(&self.vy) {
                 *p += dt * v;
-            }
-            if let Some(chol) = super::super::state::Chol::new(&c) {
-                fill_normals(&mut self.noise, rng);
-                self.add_correlated_noise(chol.l(), 1.0);
-                return;
             }
             // A kernel covariance without a factor (it had one when it was set, so only
             // through rounding): fall back to the process noise alone.
@@ -286,8 +299,9 @@ impl ParticleCloud {
 
     /// Adds the bearing log-likelihood of `z` (taken at `sensor`, noise `sd`) to every
     /// log-weight (step 2), and returns the innovation from the predicted-measurement
-    /// moments (as [`ParticleFilter`] describes). Does not normalise.
-    #[inline(always)]
+    /// moments (as [`ParticleFilter`] describes). Does not normalise. The reference for
+    /// the fused update ([`ParticleCloud::update_bearing`]), which the filter runs.
+    #[cfg(test)]
     pub(crate) fn weight_bearing(
         &mut self,
         z: f64,
@@ -340,9 +354,7 @@ impl ParticleCloud {
         rng: &mut ParticleRng,
     ) -> Result<(Innovation<1>, GaussianState)> {
         self.propagate(motion, dt, rng);
-        let innovation = self.weight_bearing(z, sensor, sd)?;
-        let summary = self.finish_update(config, rng)?;
-        Ok((innovation, summary))
+        self.update_bearing(config, (z, sensor, sd), rng)
     }
 
     /// Adds `loglik(x, y, vx, vy)` to every log-weight (a general likelihood; the tests'
@@ -390,9 +402,21 @@ impl ParticleCloud {
     /// `E[d d^T] - E[d] E[d]^T` loses only a digit or two).
     #[inline(always)]
     pub(crate) fn moments(&self, context: &str) -> Result<GaussianState> {
-        let (x0, y0, u0, v0) = (self.x[0], self.y[0], self.vx[0], self.vy[0]);
+        let o = [self.x[0], self.y[0], self.vx[0], self.vy[0]];
         let cols = [&self.x[..], &self.y[..], &self.vx[..], &self.vy[..]];
-        let acc = super::simd::moment_sums(cols, &self.w, [x0, y0, u0, v0]);
+        let acc = super::simd::moment_sums(cols, &self.w, o);
+        Self::moments_from_sums(&acc, o, context)
+    }
+
+    /// The weighted mean and covariance from the lanes of [`super::simd::moment_sums`]
+    /// about the origin `o` (the first particle), checked as [`ParticleCloud::moments`]
+    /// describes.
+    #[inline(always)]
+    pub(super) fn moments_from_sums(
+        acc: &[[f64; 4]; 14],
+        [x0, y0, u0, v0]: [f64; 4],
+        context: &str,
+    ) -> Result<GaussianState> {
         let s: [f64; 14] =
             std::array::from_fn(|k| (acc[k][0] + acc[k][1]) + (acc[k][2] + acc[k][3]));
         let m = [s[0], s[1], s[2], s[3]];
@@ -413,23 +437,37 @@ impl ParticleCloud {
     }
 
     /// Steps 3 to 5 after the weighting: normalise, summarise, and resample and regularise
-    /// if the ESS is below the threshold. Returns the summary (step 4).
-    #[inline(always)]
+    /// if the ESS is below the threshold. Returns the summary (step 4). (The bearing
+    /// filter runs the fused [`ParticleCloud::update_bearing`].)
+    #[cfg(test)]
     pub(crate) fn finish_update(
         &mut self,
         config: &PfConfig,
         rng: &mut ParticleRng,
     ) -> Result<GaussianState> {
-        let ess = self.normalise()?;
+        self.normalise()?;
         let summary = self.moments("particle filter: weighted moments")?;
-        if ess < config.resample_fraction * self.len() as f64 {
+        self.resample_if_due(config, &summary, rng)?;
+        Ok(summary)
+    }
+
+    /// Step 5: resample and regularise if the ESS is below the threshold (`summary`: the
+    /// weighted moments before resampling).
+    #[inline(always)]
+    pub(super) fn resample_if_due(
+        &mut self,
+        config: &PfConfig,
+        summary: &GaussianState,
+        rng: &mut ParticleRng,
+    ) -> Result<()> {
+        if self.ess < config.resample_fraction * self.len() as f64 {
             self.resample_systematic(rng);
             let h = config.bandwidth();
             if h > 0.0 {
-                self.regularise(&summary, h, config.shrink)?;
+                self.regularise(summary, h, config.shrink)?;
             }
         }
-        Ok(summary)
+        Ok(())
     }
 
     /// Systematic resampling (Kitagawa 1996): one uniform `u0 ~ U[0, 1/N)`; the `k`-th new
@@ -446,26 +484,33 @@ impl ParticleCloud {
         let nf = n as f64;
         let step = 1.0 / nf;
         let shift = rng.uniform();
-        self.marks.fill(0);
+        let marks = &mut self.marks[..=n];
+        marks.fill(0);
         let mut cum = 0.0;
-        for &w in &self.w {
+        for &w in &self.w[..n] {
             cum += w;
             // ceil(y) for y in [0, n]: the truncation, plus one if it was inexact.
             let y = (cum * nf - shift).clamp(0.0, nf);
             let t = y as u32;
             let e = t + u32::from((t as f64) < y);
-            self.marks[e as usize] += 1;
+            // e <= n always (the `min` only lets the compiler drop the bounds check).
+            marks[(e as usize).min(n)] += 1;
         }
         let [sx, sy, svx, svy] = &mut self.scratch;
-        let mut j = 0u32;
-        let last = (n - 1) as u32;
-        for (k, &m) in self.marks[..n].iter().enumerate() {
-            j += m;
-            let i = j.min(last) as usize;
-            sx[k] = self.x[i];
-            sy[k] = self.y[i];
-            svx[k] = self.vx[i];
-            svy[k] = self.vy[i];
+        let (x, y, vx, vy) = (&self.x[..n], &self.y[..n], &self.vx[..n], &self.vy[..n]);
+        let mut j = 0usize;
+        let last = n - 1;
+        let it = marks[..n]
+            .iter()
+            .zip(sx[..n].iter_mut().zip(&mut sy[..n]))
+            .zip(svx[..n].iter_mut().zip(&mut svy[..n]));
+        for ((&m, (a, b)), (c, d)) in it {
+            j += m as usize;
+            let i = j.min(last);
+            *a = x[i];
+            *b = y[i];
+            *c = vx[i];
+            *d = vy[i];
         }
         std::mem::swap(&mut self.x, sx);
         std::mem::swap(&mut self.y, sy);
