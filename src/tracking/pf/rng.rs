@@ -178,6 +178,81 @@ impl ParticleRng {
     /// drawn whole and cut.
     #[inline(always)]
     fn fill_words(&mut self, words: &mut [u32]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor supports AVX2 (checked just above).
+            unsafe { self.fill_words_avx2(words) };
+            return;
+        }
+        self.fill_words_generic(words);
+    }
+
+    /// [`ParticleRng::fill_words`] in AVX2 intrinsics: the eight lanes in two registers of
+    /// four 64-bit words per state word, the rotations as two shifts and an or (AVX2 has no
+    /// 64-bit rotate, and the compiler, left to itself, moves each lane out to a scalar
+    /// rotate and back). The same operations on the same lanes as
+    /// [`ParticleRng::fill_words_generic`], so the same bits (tested); a 64-bit word stored
+    /// little-endian is its low 32-bit half then its high one, the order `fill_words` gives.
+    /// An `unsafe fn`: the caller checks that the processor supports AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn fill_words_avx2(&mut self, words: &mut [u32]) {
+        use std::arch::x86_64::{
+            __m256i, _mm256_add_epi64, _mm256_loadu_si256, _mm256_or_si256, _mm256_setzero_si256,
+            _mm256_slli_epi64, _mm256_srli_epi64, _mm256_storeu_si256, _mm256_xor_si256,
+        };
+        const H: usize = LANES / 4;
+        let mut s = [[_mm256_setzero_si256(); H]; 4];
+        for (k, word) in self.s.iter().enumerate() {
+            for (h, reg) in s[k].iter_mut().enumerate() {
+                // SAFETY: `word` holds LANES = 4 H u64 values; an unaligned load of four.
+                *reg = unsafe { _mm256_loadu_si256(word.as_ptr().add(4 * h).cast::<__m256i>()) };
+            }
+        }
+        let mut block = [0u64; LANES];
+        let mut chunks = words.chunks_exact_mut(2 * LANES);
+        let mut step = |out: *mut __m256i| {
+            for h in 0..H {
+                let (s0, s1, s2, s3) = (s[0][h], s[1][h], s[2][h], s[3][h]);
+                let x = _mm256_add_epi64(s0, s3);
+                let x = _mm256_or_si256(_mm256_slli_epi64::<23>(x), _mm256_srli_epi64::<41>(x));
+                let r = _mm256_add_epi64(x, s0);
+                // SAFETY: `out` points to LANES u64 (or 2 LANES u32) values; unaligned.
+                unsafe { _mm256_storeu_si256(out.add(h), r) };
+                let t = _mm256_slli_epi64::<17>(s1);
+                let s2 = _mm256_xor_si256(s2, s0);
+                let s3 = _mm256_xor_si256(s3, s1);
+                let s1 = _mm256_xor_si256(s1, s2);
+                let s0 = _mm256_xor_si256(s0, s3);
+                let s2 = _mm256_xor_si256(s2, t);
+                let s3 = _mm256_or_si256(_mm256_slli_epi64::<45>(s3), _mm256_srli_epi64::<19>(s3));
+                (s[0][h], s[1][h], s[2][h], s[3][h]) = (s0, s1, s2, s3);
+            }
+        };
+        for chunk in &mut chunks {
+            step(chunk.as_mut_ptr().cast::<__m256i>());
+        }
+        let rest = chunks.into_remainder();
+        if !rest.is_empty() {
+            step(block.as_mut_ptr().cast::<__m256i>());
+            for (k, pair) in rest.chunks_exact_mut(2).enumerate() {
+                pair[0] = block[k] as u32;
+                pair[1] = (block[k] >> 32) as u32;
+            }
+        }
+        for (k, word) in self.s.iter_mut().enumerate() {
+            for (h, reg) in s[k].iter().enumerate() {
+                // SAFETY: as for the load.
+                unsafe {
+                    _mm256_storeu_si256(word.as_mut_ptr().add(4 * h).cast::<__m256i>(), *reg)
+                };
+            }
+        }
+    }
+
+    /// The portable body of [`ParticleRng::fill_words`].
+    #[inline(always)]
+    pub(crate) fn fill_words_generic(&mut self, words: &mut [u32]) {
         let mut chunks = words.chunks_exact_mut(2 * LANES);
         for chunk in &mut chunks {
             let w = self.next_block();
@@ -274,6 +349,27 @@ mod tests {
         ];
         for w in want {
             assert_eq!(g.next_block(), [w; LANES]);
+        }
+    }
+
+    /// The AVX2 fill of 32-bit words gives the portable fill's words and leaves the same
+    /// state, for whole blocks, a partial last block and none.
+    #[test]
+    fn avx2_words_match_the_portable_ones() {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            let mut seeder = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+            let g = ParticleRng::from_rng(&mut seeder);
+            for len in [0usize, 2, 14, 16, 18, 30, 4096, 4098] {
+                let (mut a, mut b) = (g.clone(), g.clone());
+                let (mut wa, mut wb) = (vec![0u32; len], vec![1u32; len]);
+                a.fill_words_generic(&mut wa);
+                // SAFETY: the processor supports AVX2 (checked above).
+                unsafe { b.fill_words_avx2(&mut wb) };
+                assert_eq!(wa, wb, "len {len}");
+                assert_eq!(a.s, b.s, "state after len {len}");
+                assert_eq!(a.next_block(), b.next_block());
+            }
         }
     }
 
