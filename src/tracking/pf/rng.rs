@@ -212,6 +212,8 @@ impl ParticleRng {
         let mut block = [0u64; LANES];
         let mut chunks = words.chunks_exact_mut(2 * LANES);
         let mut step = |out: *mut __m256i| {
+            // `h` indexes the four state words' registers and the output together.
+            #[allow(clippy::needless_range_loop)]
             for h in 0..H {
                 let (s0, s1, s2, s3) = (s[0][h], s[1][h], s[2][h], s[3][h]);
                 let x = _mm256_add_epi64(s0, s3);
