@@ -48,7 +48,7 @@ fn fill_normals(buf: &mut [f32], rng: &mut ParticleRng) {
 /// `sum_i a_i b_i` with four partial sums (so that the loop vectorises; the order of the
 /// additions is fixed, so the result is the same on every machine).
 #[inline(always)]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     let mut acc = [0.0f64; 4];
     let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
     let (ra, rb) = (ca.remainder(), cb.remainder());
@@ -62,9 +62,8 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// `sum_i w_i (a_i - m)^2` with four partial sums (see [`dot`]).
-#[cfg(test)]
 #[inline(always)]
-fn weighted_sq_dev(a: &[f64], w: &[f64], m: f64) -> f64 {
+pub(crate) fn weighted_sq_dev(a: &[f64], w: &[f64], m: f64) -> f64 {
     let mut acc = [0.0f64; 4];
     let (ca, cw) = (a.chunks_exact(4), w.chunks_exact(4));
     let (ra, rw) = (ca.remainder(), cw.remainder());
@@ -80,7 +79,7 @@ fn weighted_sq_dev(a: &[f64], w: &[f64], m: f64) -> f64 {
 
 /// `sum_i a_i` with four partial sums (see [`dot`]).
 #[inline(always)]
-fn sum(a: &[f64]) -> f64 {
+pub(crate) fn sum(a: &[f64]) -> f64 {
     let mut acc = [0.0f64; 4];
     let c = a.chunks_exact(4);
     let r = c.remainder();

@@ -126,51 +126,6 @@ pub(crate) fn cone_log_likelihood(
     }
 }
 
-/// `sum_i a_i b_i` with four partial sums (fixed order, so the same on every machine).
-#[inline(always)]
-pub(crate) fn dot4(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0f64; 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    for (x, y) in ca.zip(cb) {
-        for k in 0..4 {
-            acc[k] += x[k] * y[k];
-        }
-    }
-    let tail: f64 = ra.iter().zip(rb).map(|(x, y)| x * y).sum();
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
-}
-
-/// `sum_i w_i (a_i - m)^2` with four partial sums (see [`dot4`]).
-#[inline(always)]
-pub(crate) fn weighted_sq_dev4(a: &[f64], w: &[f64], m: f64) -> f64 {
-    let mut acc = [0.0f64; 4];
-    let (ca, cw) = (a.chunks_exact(4), w.chunks_exact(4));
-    let (ra, rw) = (ca.remainder(), cw.remainder());
-    for (x, y) in ca.zip(cw) {
-        for k in 0..4 {
-            let d = x[k] - m;
-            acc[k] += y[k] * d * d;
-        }
-    }
-    let tail: f64 = ra.iter().zip(rw).map(|(x, y)| y * (x - m) * (x - m)).sum();
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
-}
-
-/// `sum_i a_i` with four partial sums (see [`dot4`]).
-#[inline(always)]
-pub(crate) fn sum4(a: &[f64]) -> f64 {
-    let mut acc = [0.0f64; 4];
-    let c = a.chunks_exact(4);
-    let r = c.remainder();
-    for x in c {
-        for k in 0..4 {
-            acc[k] += x[k];
-        }
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + r.iter().sum::<f64>()
-}
-
 /// `max_i (l_i + s ll_i)` with four running maxima (NaN-free input).
 #[inline(always)]
 pub(crate) fn max_tempered(l: &[f64], ll: &[f64], s: f64) -> f64 {

@@ -89,10 +89,8 @@ use super::super::models::MotionModel;
 use super::super::ncv::NearlyConstantVelocity;
 use super::super::run::{FilterFailure, time_step};
 use super::super::state::{Chol, GaussianState, StateMatrix, StateVector, all_finite};
-use super::cloud::ParticleCloud;
-use super::cone_soa::{
-    ConeSample, LoopLaw, add_correlated, cone_log_likelihood, dot4, tempered_ess, weighted_sq_dev4,
-};
+use super::cloud::{ParticleCloud, dot, weighted_sq_dev};
+use super::cone_soa::{ConeSample, LoopLaw, add_correlated, cone_log_likelihood, tempered_ess};
 use super::rng::ParticleRng;
 use super::{ParticleFilter, PfConfig};
 
@@ -354,8 +352,8 @@ impl ConeCloud {
         self.weigh(&sample, law)?;
         // The predicted-cone moments under the predicted weights.
         let c = &self.cloud;
-        let m1 = dot4(&self.residual, &c.w);
-        let m2 = weighted_sq_dev4(&self.residual, &c.w, m1);
+        let m1 = dot(&self.residual, &c.w);
+        let m2 = weighted_sq_dev(&self.residual, &c.w, m1);
         let s = m2 + model.sd_rad * model.sd_rad;
         let nis = m1 * m1 / s;
         if !(nis.is_finite() && s.is_finite()) {

@@ -9,7 +9,8 @@ use super::super::super::ambiguity::{AxisFrame, SidePoint};
 use super::super::super::filter::Innovation;
 use super::super::super::state::{Chol, GaussianState, StateMatrix, StateVector, check_spd};
 use super::super::PfConfig;
-use super::super::cone_soa::{dot4, resample_split, sum4};
+use super::super::cloud::{dot, sum};
+use super::super::cone_soa::resample_split;
 use super::super::rng::ParticleRng;
 use super::{ConeCloud, ESS_MIN, N_DIM, SIDE_WEIGHT_MIN, SideMoments};
 
@@ -115,11 +116,11 @@ impl ConeCloud {
         }
         let c = &self.cloud;
         let w = &c.w[r.clone()];
-        let weight = sum4(w);
+        let weight = sum(w);
         if weight.is_nan() || weight < SIDE_WEIGHT_MIN {
             return None;
         }
-        let ess = weight * weight / dot4(w, w);
+        let ess = weight * weight / dot(w, w);
         let i0 = r.start;
         let o = [c.x[i0], c.y[i0], c.vx[i0], c.vy[i0]];
         let cols = [
