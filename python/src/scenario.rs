@@ -291,7 +291,7 @@ fn simulate_csv(
     py.detach(|| {
         let cable_model = sc.cable_model()?;
         let ship = sc.trajectory()?;
-        let times = sc.output_times();
+        let times = sc.try_output_times()?;
         let settings = sc.integrator_settings();
         let track = match kind {
             TowModel::Cable => cable_model.track(ship.as_ref(), &times, &settings)?,
