@@ -14,28 +14,14 @@
 #![cfg(unix)]
 
 use std::io::{BufRead, BufReader};
-use std::os::unix::process::CommandExt;
 use std::path::Path;
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 use towed_tma::scenario::PAPER_TOML;
 
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_towed-tma"));
-    // SAFETY: setrlimit is async-signal-safe; called in the child between fork and exec.
-    unsafe {
-        c.pre_exec(|| {
-            let lim = libc::rlimit {
-                rlim_cur: 4 << 30,
-                rlim_max: 4 << 30,
-            };
-            libc::setrlimit(libc::RLIMIT_AS, &lim);
-            Ok(())
-        });
-    }
-    c
-}
+mod limited;
+use limited::bin;
 
 /// The paper scenario with `from` replaced by `to` (or `to` appended when `from` is empty),
 /// written as `name` in `dir`.

@@ -7,20 +7,15 @@ use std::f64::consts::PI;
 use nalgebra::Vector2;
 use rand::SeedableRng;
 
-use super::ambiguity::tests::{SD, cones, law, motion, ship_poses, target};
+use super::ambiguity::tests::{cones, law, motion, prior, ship_poses, target};
 use super::ambiguity::{ConeObservation, SidePoint, run_two_sided};
 use super::gsckf::run_gsckf_cones;
 use super::pf::cones::folded_log_likelihood;
 use super::{
-    BearingPrior, Ekf, GsCkf, GsCkfConfig, MapConfig, ParticleFilter, PfConfig, Side,
-    run_map_cones, run_pf_cones,
+    Ekf, GsCkf, GsCkfConfig, MapConfig, ParticleFilter, PfConfig, Side, run_map_cones, run_pf_cones,
 };
 use crate::sensor::SensorPose;
 use crate::units;
-
-fn prior() -> BearingPrior {
-    BearingPrior::literature(5000.0, units::knots_to_mps(4.0), SD)
-}
 
 fn gsckf(obs: &[ConeObservation]) -> Vec<SidePoint> {
     let gs = GsCkf::new("gsckf", GsCkfConfig::default()).unwrap();

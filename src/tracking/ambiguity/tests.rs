@@ -74,7 +74,7 @@ pub(crate) fn cones(poses: &[SensorPose], seed: u64, noise_free: bool) -> Vec<Co
         .collect()
 }
 
-fn prior() -> BearingPrior {
+pub(crate) fn prior() -> BearingPrior {
     BearingPrior::literature(5000.0, units::knots_to_mps(4.0), SD)
 }
 

@@ -1,15 +1,11 @@
 use super::*;
 use crate::sensor::SensorPose;
-use crate::tracking::ambiguity::tests::{SD, cones, law, motion, ship_poses, target};
+use crate::tracking::ambiguity::tests::{cones, law, motion, prior, ship_poses, target};
 use crate::tracking::line_array::Side;
 use crate::tracking::{BearingMeasurement, TrackPoint, run_tracker_into};
 use crate::tracking::{BearingModel, BearingPrior, MpEkf, RunStream, TrackContext};
 
 use super::super::to_mp;
-
-fn prior() -> BearingPrior {
-    BearingPrior::literature(5000.0, units::knots_to_mps(4.0), SD)
-}
 
 fn run(obs: &[ConeObservation]) -> Vec<SidePoint> {
     let mut out = Vec::new();
