@@ -84,8 +84,8 @@ fn run<F: Filter>(filter: &F, which: &str, n: usize) -> u64 {
     for p in &two {
         p.t_s.to_bits().hash(&mut h);
         hash_state(&mut h, &p.merged);
-        hash_state(&mut h, p.hypothesis(towed_tma::tracking::Side::Port));
-        hash_state(&mut h, p.hypothesis(towed_tma::tracking::Side::Starboard));
+        hash_state(&mut h, &p.hypothesis(towed_tma::tracking::Side::Port));
+        hash_state(&mut h, &p.hypothesis(towed_tma::tracking::Side::Starboard));
         p.p_starboard.to_bits().hash(&mut h);
         p.innovation
             .map(|i| {

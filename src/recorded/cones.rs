@@ -195,9 +195,9 @@ pub fn track_cones_csv(points: &[SidePoint], poses: &[SensorPose]) -> String {
         let m = &p.merged.mean;
         let c = &p.merged.cov;
         let ghost = if p.p_starboard > 0.5 {
-            &p.port
+            p.port()
         } else {
-            &p.starboard
+            p.starboard()
         };
         let contract = super::contract_values(p.t_s, m, c, &s.position);
         let mut row: Vec<String> = contract

@@ -25,7 +25,8 @@
 //! and a Gaussian filter maps the mirror to the mirror (its Cholesky factors and sigma
 //! points are mirrored, up to the order of its sums). A later pose on the first axis to within
 //! 1e-9 rad and 1e-6 m is put on it exactly ([`SNAP_HEADING_RAD`]). Tested: on a straight
-//! tow the weights stay 1/2 to rounding. Estimates are turned back to east-north for the output.
+//! tow the weights stay 1/2 to rounding. The merged estimate is turned back to east-north for
+//! the output, each hypothesis when it is read ([`SidePoint`]).
 //!
 //! A sample in the endfire blind sector (`cone == None`) is a prediction only.
 
@@ -62,24 +63,51 @@ pub struct ConeObservation {
 }
 
 /// The two-hypothesis estimate at one sample (east-north frame).
+///
+/// The merged estimate is in east-north; the two hypotheses are kept in the axis frame
+/// their filters ran in and turned into east-north when asked for
+/// ([`SidePoint::hypothesis`], [`SidePoint::port`], [`SidePoint::starboard`]: the same
+/// conversion, the same bits, as when it was done at every sample), since a study reads
+/// only the merged estimate and the side's probability per sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SidePoint {
     /// Time, s.
     pub t_s: f64,
     /// The MMSE merge of the two hypotheses.
     pub merged: GaussianState,
-    /// The hypothesis started on the port side (`psi + beta` of the first cone).
-    pub port: GaussianState,
-    /// The hypothesis started on the starboard side (`psi - beta`).
-    pub starboard: GaussianState,
     /// Posterior probability of the starboard hypothesis.
     pub p_starboard: f64,
     /// The innovation of the likelier hypothesis's update at this sample (`None` at
     /// initiation and at blind samples).
     pub innovation: Option<Innovation<1>>,
+    /// The hypotheses started on the port and the starboard side, in `frame`.
+    sides: [GaussianState; 2],
+    /// The axis frame `sides` are in.
+    frame: AxisFrame,
 }
 
 impl SidePoint {
+    /// A point from estimates in the axis frame `frame`: the merged one is turned into
+    /// east-north now, the two hypotheses when asked for.
+    #[inline(always)]
+    pub(crate) fn in_frame(
+        frame: &AxisFrame,
+        t_s: f64,
+        merged: &GaussianState,
+        sides: [GaussianState; 2],
+        p_starboard: f64,
+        innovation: Option<Innovation<1>>,
+    ) -> SidePoint {
+        SidePoint {
+            t_s,
+            merged: frame.world_of(merged),
+            p_starboard,
+            innovation,
+            sides,
+            frame: *frame,
+        }
+    }
+
     /// The probability of the hypothesis started on `side`.
     pub fn p_side(&self, side: Side) -> f64 {
         match side {
@@ -88,12 +116,21 @@ impl SidePoint {
         }
     }
 
-    /// The estimate of the hypothesis started on `side`.
-    pub fn hypothesis(&self, side: Side) -> &GaussianState {
-        match side {
-            Side::Port => &self.port,
-            Side::Starboard => &self.starboard,
-        }
+    /// The estimate (east-north) of the hypothesis started on `side`, converted from the
+    /// axis frame on each call ([`SidePoint`]).
+    pub fn hypothesis(&self, side: Side) -> GaussianState {
+        self.frame
+            .world_of(&self.sides[usize::from(side == Side::Starboard)])
+    }
+
+    /// The hypothesis started on the port side (`psi + beta` of the first cone), east-north.
+    pub fn port(&self) -> GaussianState {
+        self.hypothesis(Side::Port)
+    }
+
+    /// The hypothesis started on the starboard side (`psi - beta`), east-north.
+    pub fn starboard(&self) -> GaussianState {
+        self.hypothesis(Side::Starboard)
     }
 }
 
@@ -106,7 +143,7 @@ pub const SNAP_OFFSET_M: f64 = 1e-6;
 
 /// The axis frame of a pose: origin at its position, x along its heading (also used by
 /// the line-array GS-CKF, particle filter and MAP).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct AxisFrame {
     origin: Vector2<f64>,
     heading: f64,
@@ -543,14 +580,14 @@ fn point(frame: &AxisFrame, t_s: f64, hyp: &[Hypothesis; 2]) -> SidePoint {
             |b, (i, &l)| if l > b.1 { (i, l) } else { b },
         )
         .0;
-    SidePoint {
+    SidePoint::in_frame(
+        frame,
         t_s,
-        merged: frame.world_of(&merged),
-        port: frame.world_of(&port),
-        starboard: frame.world_of(&starboard),
+        &merged,
+        [port, starboard],
         p_starboard,
-        innovation: likelier.innovations[best],
-    }
+        likelier.innovations[best],
+    )
 }
 
 pub(crate) mod pair;

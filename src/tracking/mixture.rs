@@ -28,6 +28,7 @@ use super::state::{GaussianState, StateMatrix, StateVector, all_finite, check_sp
 /// `ln N(nu; 0, S)` for a scalar innovation: `-(nu^2 / S + ln(2 pi S)) / 2`; the measurement
 /// likelihood of a component's update (its innovation density, with the wrapped residual
 /// `nu`). `-inf` for `S <= 0` or non-finite input.
+#[inline]
 pub fn log_likelihood(innovation: &Innovation<1>) -> f64 {
     let s = innovation.cov[(0, 0)];
     let nu = innovation.value[0];

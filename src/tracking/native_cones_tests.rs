@@ -70,7 +70,7 @@ fn check_weights(name: &str, pts: &[SidePoint]) {
             p.t_s,
             p.p_starboard
         );
-        let mix = p.port.mean * (1.0 - p.p_starboard) + p.starboard.mean * p.p_starboard;
+        let mix = p.port().mean * (1.0 - p.p_starboard) + p.starboard().mean * p.p_starboard;
         let scale = 1.0 + p.merged.mean.norm();
         assert!(
             (mix - p.merged.mean).norm() < 1e-9 * scale,
@@ -97,9 +97,9 @@ fn gsckf_and_map_weights_stay_exactly_half_on_a_straight_tow() {
             check_weights(name, &pts);
             for (p, o) in pts.iter().zip(&obs) {
                 assert_eq!(p.p_starboard, 0.5, "{name} seed {seed} t {}", p.t_s);
-                let ghost = mirror_in(&o.pose, &p.port.position());
+                let ghost = mirror_in(&o.pose, &p.port().position());
                 assert!(
-                    (ghost - p.starboard.position()).norm() < 1e-6,
+                    (ghost - p.starboard().position()).norm() < 1e-6,
                     "{name} seed {seed} t {}",
                     p.t_s
                 );

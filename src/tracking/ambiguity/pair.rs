@@ -15,7 +15,7 @@
 
 use nalgebra::Vector1;
 
-use super::{AxisFrame, ConeObservation, SideBankConfig, SidePoint, initiate, merge, mirror_state};
+use super::{AxisFrame, ConeObservation, SideBankConfig, SidePoint, initiate, mirror_state};
 use crate::error::Error;
 use crate::tracking::filter::{Filter, Innovation};
 use crate::tracking::init::BearingPrior;
@@ -23,7 +23,7 @@ use crate::tracking::line_array::{ConeNoise, LineArrayModel};
 use crate::tracking::mixture::log_likelihood;
 use crate::tracking::ncv::NearlyConstantVelocity;
 use crate::tracking::run::{FilterFailure, time_step};
-use crate::tracking::state::GaussianState;
+use crate::tracking::state::{GaussianState, StateMatrix, StateVector};
 
 /// [`super::run_two_sided`]: one filter per side (module docs).
 pub(super) fn run_pair<F: Filter>(
@@ -68,7 +68,12 @@ pub(super) fn run_pair_with<F: Filter>(
     let mut t = t0;
     let mut mirrored = mirror;
     for (k, o) in obs.iter().enumerate().skip(1) {
-        let dt = time_step(t, o.t_s).map_err(|e| fail(k, o.t_s, e))?;
+        // `time_step`'s test, written here (its call is a tenth of a light sample); the
+        // error is its own.
+        let dt = o.t_s - t;
+        if !(dt.is_finite() && dt >= 0.0) {
+            time_step(t, o.t_s).map_err(|e| fail(k, o.t_s, e))?;
+        }
         let pose = frame.pose(&o.pose);
         let model = match o.cone {
             Some(z) => Some(
@@ -160,6 +165,8 @@ fn step_in_place<F: Filter>(
 }
 
 /// [`super::point`] for one component per side: the same weights, merge and conversions.
+/// Inlined so that the point is built where it is pushed (not built, then copied).
+#[inline(always)]
 pub(crate) fn point(
     frame: &AxisFrame,
     t_s: f64,
@@ -174,14 +181,42 @@ pub(crate) fn point(
         (true, false) => 0.0,
         _ => 1.0,
     };
-    let merged = merge(&[(1.0 - p_starboard, &states[0]), (p_starboard, &states[1])]);
+    let merged = merge_pair([1.0 - p_starboard, p_starboard], states);
     let likelier = usize::from(p_starboard > 0.5);
-    SidePoint {
+    SidePoint::in_frame(
+        frame,
         t_s,
-        merged: frame.world_of(&merged),
-        port: frame.world_of(&states[0]),
-        starboard: frame.world_of(&states[1]),
+        &merged,
+        *states,
         p_starboard,
-        innovation: innovations[likelier],
+        innovations[likelier],
+    )
+}
+
+/// [`super::merge`] of two weighted states, `m = sum w_s m_s`, `P = sum w_s (P_s + (m_s -
+/// m)(m_s - m)^T)`, zero weights skipped: the same operations on each entry in the same
+/// order (the sums start from `+0`, so the sign of a zero term never shows), written out
+/// entry by entry instead of through whole-matrix temporaries.
+#[inline]
+pub(crate) fn merge_pair(w: [f64; 2], g: &[GaussianState; 2]) -> GaussianState {
+    let mut mean = StateVector::zeros();
+    for k in 0..2 {
+        if w[k] > 0.0 {
+            for i in 0..4 {
+                mean[i] += g[k].mean[i] * w[k];
+            }
+        }
     }
+    let mut cov = StateMatrix::zeros();
+    for k in 0..2 {
+        if w[k] > 0.0 {
+            let d = g[k].mean - mean;
+            for j in 0..4 {
+                for i in 0..4 {
+                    cov[(i, j)] += (g[k].cov[(i, j)] + d[i] * d[j]) * w[k];
+                }
+            }
+        }
+    }
+    GaussianState { mean, cov }
 }

@@ -119,8 +119,8 @@ fn weights_stay_half_on_a_straight_tow() {
                     p.t_s,
                     p.p_starboard
                 );
-                let ghost = mirror_in(&o.pose, &p.port.position());
-                assert!((ghost - p.starboard.position()).norm() < 1e-6);
+                let ghost = mirror_in(&o.pose, &p.port().position());
+                assert!((ghost - p.starboard().position()).norm() < 1e-6);
             }
         }
     }
@@ -202,17 +202,17 @@ fn a_hypothesis_follows_its_target_through_endfire() {
     let last = out.last().unwrap();
     let truth = tgt(last.t_s);
     // The port-started hypothesis is now on the starboard side (y < 0), near the truth.
-    assert!(last.port.mean[1] < -200.0, "{}", last.port.mean);
+    assert!(last.port().mean[1] < -200.0, "{}", last.port().mean);
     assert!(
-        (last.port.position() - Vector2::new(truth[0], truth[1])).norm() < 500.0,
+        (last.port().position() - Vector2::new(truth[0], truth[1])).norm() < 500.0,
         "{} vs {}",
-        last.port.mean,
+        last.port().mean,
         truth
     );
     // And the other one is its mirror on the port side.
-    assert!(last.starboard.mean[1] > 200.0);
+    assert!(last.starboard().mean[1] > 200.0);
     for w in out.windows(2) {
-        assert!((w[1].port.position() - w[0].port.position()).norm() < 300.0);
+        assert!((w[1].port().position() - w[0].port().position()).norm() < 300.0);
     }
 }
 
@@ -259,7 +259,7 @@ fn bits(pts: &[SidePoint]) -> Vec<u64> {
     for p in pts {
         out.push(p.t_s.to_bits());
         out.push(p.p_starboard.to_bits());
-        for g in [&p.merged, &p.port, &p.starboard] {
+        for g in [&p.merged, &p.port(), &p.starboard()] {
             out.extend(g.mean.iter().chain(g.cov.iter()).map(|v| v.to_bits()));
         }
         if let Some(i) = p.innovation {
@@ -327,4 +327,42 @@ fn one_filter_per_side_and_its_mirror_shortcut_give_the_general_banks_bits() {
     }
     assert!(!ukf.mirror_exact() && !ckf.mirror_exact() && ekf.mirror_exact());
     assert_eq!(sigma_shortcut_differs, [true, true]);
+}
+
+/// The pair's merge written entry by entry gives the general merge's bits, on states with
+/// signed zeros, tiny and large entries, for weights 0, 1, 1/2 and in between.
+#[test]
+fn the_pairs_merge_gives_the_general_merges_bits() {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(3);
+    let mut state = |zeros: bool| {
+        let mut v = [0.0f64; 20];
+        for (i, x) in v.iter_mut().enumerate() {
+            let n: f64 = StandardNormal.sample(&mut rng);
+            *x = n * 10f64.powi((i % 7) as i32 * 40 - 120);
+            if zeros && i % 3 == 0 {
+                *x = if i % 2 == 0 { -0.0 } else { 0.0 };
+            }
+        }
+        GaussianState {
+            mean: StateVector::from_column_slice(&v[..4]),
+            cov: Matrix4::from_column_slice(&v[4..]),
+        }
+    };
+    let to_bits = |g: &GaussianState| -> Vec<u64> {
+        g.mean
+            .iter()
+            .chain(g.cov.iter())
+            .map(|v| v.to_bits())
+            .collect()
+    };
+    for k in 0..200 {
+        let (a, b) = (state(k % 2 == 0), state(k % 3 == 0));
+        let b = if k % 5 == 0 { mirror_state(&a) } else { b };
+        for w in [0.0, 1.0, 0.5, 0.25, 1e-300, 0.7] {
+            let w = [1.0 - w, w];
+            let general = merge(&[(w[0], &a), (w[1], &b)]);
+            let pair = pair::merge_pair(w, &[a, b]);
+            assert_eq!(to_bits(&general), to_bits(&pair), "case {k} weights {w:?}");
+        }
+    }
 }

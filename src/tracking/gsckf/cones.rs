@@ -351,12 +351,12 @@ fn point(
         *w /= total;
     }
     let merged = mixture::merge(&weights, &states)?;
-    Ok(SidePoint {
+    Ok(SidePoint::in_frame(
+        frame,
         t_s,
-        merged: frame.world_of(&merged),
-        port: frame.world_of(&port),
-        starboard: frame.world_of(&stbd),
+        &merged,
+        [port, stbd],
         p_starboard,
         innovation,
-    })
+    ))
 }

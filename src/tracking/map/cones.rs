@@ -128,12 +128,9 @@ pub fn run_map_cones(
             });
             return Err(fail(k, o.t_s, e));
         }
-        let p = point(&frame, o.t_s, &sides, None);
-        let likelier = usize::from(p.p_starboard > 0.5);
-        out.push(SidePoint {
-            innovation: innovations[likelier],
-            ..p
-        });
+        let mut p = point(&frame, o.t_s, &sides, None);
+        p.innovation = innovations[usize::from(p.p_starboard > 0.5)];
+        out.push(p);
     }
     Ok(())
 }
@@ -168,12 +165,12 @@ fn point(
             cov += (g.cov + d * d.transpose()) * *wi;
         }
     }
-    SidePoint {
+    SidePoint::in_frame(
+        frame,
         t_s,
-        merged: frame.world_of(&GaussianState { mean, cov }),
-        port: frame.world_of(&port),
-        starboard: frame.world_of(&stbd),
+        &GaussianState { mean, cov },
+        [port, stbd],
         p_starboard,
         innovation,
-    }
+    )
 }

@@ -87,9 +87,9 @@ fn weights_stay_half_on_a_straight_tow() {
                 p.p_starboard
             );
             let a = units::unit(o.pose.heading);
-            let d = p.port.position() - o.pose.position;
+            let d = p.port().position() - o.pose.position;
             let ghost = o.pose.position + 2.0 * a.dot(&d) * a - d;
-            assert!((ghost - p.starboard.position()).norm() < 1e-6);
+            assert!((ghost - p.starboard().position()).norm() < 1e-6);
         }
     }
 }
@@ -161,7 +161,7 @@ fn with_the_side_known_it_is_the_bearing_mpekf() {
         let two = run(&obs);
         assert_eq!(single.len(), two.len());
         for (a, b) in single.iter().zip(&two) {
-            let (p, q) = (&a.state, &b.port);
+            let (p, q) = (&a.state, &b.port());
             let sd = (p.cov[(0, 0)] + p.cov[(1, 1)]).sqrt();
             let d = (p.position() - q.position()).norm();
             assert!(d < 1e-6 * sd, "seed {seed} t {}: {d} m (sd {sd} m)", a.t_s);

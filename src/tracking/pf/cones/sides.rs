@@ -190,14 +190,14 @@ impl ConeCloud {
         if let Some(m) = stbd {
             last[1] = m.state;
         }
-        Ok(SidePoint {
+        Ok(SidePoint::in_frame(
+            frame,
             t_s,
-            merged: frame.world_of(&merged),
-            port: frame.world_of(&last[0]),
-            starboard: frame.world_of(&last[1]),
-            p_starboard: (ws / total).clamp(0.0, 1.0),
+            &merged,
+            *last,
+            (ws / total).clamp(0.0, 1.0),
             innovation,
-        })
+        ))
     }
 }
 
