@@ -38,7 +38,8 @@ for sc in embedded "$ROOT"/scenarios/*.toml; do
         cf="$FILTERS"
         if [ ! -f "$d/summary.csv" ]; then
             if ! "$BIN" mc "${arg[@]}" --runs "$RUNS" --filters "$cf" \
-                --sensors ship,wake,cable,compass --out "$d" > "$OUT/$name.txt" 2> "$d.err"; then
+                --sensors ship,wake,cable,compass --threads 1 --quiet --out "$d" \
+                > "$OUT/$name.txt" 2> "$d.err"; then
                 echo "$(date -u +%FT%TZ) FAIL $name (see $d.err)" | tee -a "$LOG"
                 exit 1
             fi
@@ -46,7 +47,9 @@ for sc in embedded "$ROOT"/scenarios/*.toml; do
         if grep -qiE 'nan|inf' "$OUT/$name.txt" "$d/summary.csv"; then
             echo "$(date -u +%FT%TZ) FAIL $name: NaN or inf in the table" | tee -a "$LOG"; exit 1
         fi
-        echo "$(date -u +%FT%TZ) $name done: $RUNS runs in $(( $(date +%s) - t0 )) s (table: $OUT/$name.txt)" | tee -a "$LOG"
+        failed=$(awk -F, 'NR == 1 { for (k = 1; k <= NF; k++) if ($k == "runs_failed") c = k; next }
+            { s += $c } END { print s + 0 }' "$d/summary.csv")
+        echo "$(date -u +%FT%TZ) $name done: $RUNS runs in $(( $(date +%s) - t0 )) s, $failed numerically failed filter runs (counted as lost tracks) (table: $OUT/$name.txt)" | tee -a "$LOG"
         continue
     fi
     for i in $(seq 1 "$SHARDS"); do
