@@ -156,8 +156,9 @@ impl PfConfig {
 /// them (`src/tracking/pf/simd.rs`; the same bits as the portable loop); steps 2 to 4 run
 /// as three passes over the set (`src/tracking/pf/fused.rs`: the residuals with the
 /// log-weights, their maximum and the innovation's mean; the innovation's variance with
-/// the exponentials; the normalisation with the ESS and the moment sums), the same bits as
-/// one loop per quantity; every buffer is allocated once per run. The exponential of the weights is a
+/// the exponentials; the normalisation with the ESS and the moment sums; the first two
+/// with AVX2 intrinsics where the processor has them, `src/tracking/pf/fused_avx2.rs`), the
+/// same bits as one loop per quantity; every buffer is allocated once per run. The exponential of the weights is a
 /// branch-free polynomial (`exp_neg`, relative error below 1e-15) and the bearing uses
 /// [`crate::fastmath::atan2`] (2 ulp of the C library's, far below the 1e-3 rad of any
 /// bearing noise).
@@ -254,6 +255,8 @@ mod cloud;
 mod cone_soa;
 pub mod cones;
 mod fused;
+#[cfg(target_arch = "x86_64")]
+mod fused_avx2;
 mod rng;
 mod simd;
 use cloud::ParticleCloud;

@@ -381,3 +381,66 @@ fn fused_update_gives_the_same_bits_as_the_separate_passes() {
         assert!(resampled > 0, "no resampling in the test run");
     }
 }
+
+/// The first two passes of the fused update with AVX2 intrinsics (where the processor has
+/// them: what `pass1` and `pass2` run) give the same bits as the portable loops: the
+/// residuals, log-weights, weights and every lane of the sums, over offsets that cover
+/// every branch of `atan2_lane` (both octant swaps, the `pi/12` reduction, negative `x`,
+/// signed zeros, exact zeros) and log-weights clamped at both ends of `exp_neg`.
+#[test]
+fn avx2_passes_give_the_same_bits_as_the_portable_ones() {
+    use super::fused::{pass1, pass1_portable, pass2, pass2_portable};
+    let n = 1024;
+    let mut x: Vec<f64> = (0..n)
+        .map(|i| 5e3 * ((i as f64 * 0.731).sin() + 0.2 * (i % 7) as f64 - 0.6))
+        .collect();
+    let mut y: Vec<f64> = (0..n)
+        .map(|i| 4e3 * ((i as f64 * 1.37).cos() - 0.1 * (i % 5) as f64))
+        .collect();
+    let (sx, sy) = (120.0, -35.0);
+    // Exact zeros and signed zeros of the offsets, and points on the bearing's line.
+    for (i, (a, b)) in [
+        (0.0, 0.0),
+        (-0.0, 0.0),
+        (0.0, -0.0),
+        (0.0, 7.0),
+        (-3.0, 0.0),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        x[i] = sx + a;
+        y[i] = sy + b;
+    }
+    let w: Vec<f64> = (0..n)
+        .map(|i| (1.0 + (i as f64 * 0.37).cos()) / n as f64)
+        .collect();
+    let mut logw: Vec<f64> = (0..n).map(|i| -800.0 + 1.6 * i as f64 % 900.0).collect();
+    logw[10] = 0.0;
+    logw[11] = -1e300;
+    let (uy, ux) = 0.83f64.sin_cos();
+    let k = -0.5 / (0.02f64 * 0.02);
+    let (mut la, mut lb) = (logw.clone(), logw.clone());
+    let (mut ra, mut rb) = (vec![0.0; n], vec![0.0; n]);
+    let a = pass1((&x, &y, &w), &mut la, &mut ra, (sx, sy), (ux, uy), k, n);
+    let b = pass1_portable((&x, &y, &w), &mut lb, &mut rb, (sx, sy), (ux, uy), k, n);
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&ra), bits(&rb));
+    assert_eq!(bits(&la), bits(&lb));
+    assert_eq!(bits(&a.m1), bits(&b.m1));
+    assert_eq!(bits(&a.mx), bits(&b.mx));
+    assert_eq!(bits(&a.fin), bits(&b.fin));
+    // Pass 2 on the log-weights before the update too (spread over the clamp at -700).
+    for (l, max) in [
+        (&la, a.mx.iter().fold(f64::NEG_INFINITY, |p, &q| p.max(q))),
+        (&logw, 0.0),
+    ] {
+        let (mut wa, mut wb) = (w.clone(), w.clone());
+        let m1 = 1e-3;
+        let a = pass2(&ra, l, &mut wa, m1, max, n);
+        let b = pass2_portable(&ra, l, &mut wb, m1, max, n);
+        assert_eq!(bits(&wa), bits(&wb));
+        assert_eq!(bits(&a.m2), bits(&b.m2));
+        assert_eq!(bits(&a.total), bits(&b.total));
+    }
+}
