@@ -330,5 +330,67 @@ fn the_shipped_scenarios_are_far_within_every_limit() {
             assert!(e.value * 10.0 <= e.limit, "{}", e.describe());
         }
         assert!(limits::check(&spec.work(sc), false).is_ok());
+        if sc.sensor_spec().is_ok_and(|s| s.is_line_array()) {
+            let cones = towed_tma::montecarlo::cones::ConeStudySpec {
+                seed: 1,
+                runs: 0..100_000,
+                filters: spec.filters.clone(),
+                models: towed_tma::sensor::parse_array_models("ship,wake,cable,compass", "-")
+                    .unwrap(),
+            };
+            for e in cones.work(sc) {
+                assert!(e.value * 10.0 <= e.limit, "{}", e.describe());
+            }
+        }
     }
+}
+
+/// A line-array study is estimated like the bearing one (it used to start a trillion runs
+/// and abort allocating their outputs, exit 134): refused at once; with the flag, the
+/// per-run records it must hold cannot be reserved in the 4 GB the test allows, which is
+/// the typed out-of-memory error (exit 1) at once, not an abort. `--particles` applies to
+/// its particle filter too (it used to be ignored).
+#[test]
+fn a_line_array_study_of_a_trillion_runs_is_refused_and_its_particles_counted() {
+    let d = tempfile::tempdir().unwrap();
+    let sc = std::path::absolute("scenarios/paper-line-array.toml").unwrap();
+    let sc = sc.to_str().unwrap();
+    let mc = [
+        "mc",
+        "--scenario",
+        sc,
+        "--runs",
+        "1000000000000",
+        "--out",
+        "m",
+    ];
+    assert_refused(
+        d.path(),
+        &mc,
+        &["line-array study", "3.600e14 filter updates", "--runs"],
+    );
+    let mut args = mc.to_vec();
+    args.extend(["--allow-large", "--threads", "1"]);
+    let (code, err, dt) = run(d.path(), &args, Duration::from_secs(30));
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("running it anyway") && err.contains("per-run records: cannot reserve"),
+        "{err}"
+    );
+    assert!(dt < Duration::from_secs(10), "not at once: {dt:?}");
+    assert!(!d.path().join("m/summary.csv").exists());
+    let pf = [
+        "mc",
+        "--scenario",
+        sc,
+        "--filters",
+        "pf",
+        "--runs",
+        "1",
+        "--particles",
+        "1000000000",
+        "--out",
+        "p",
+    ];
+    assert_refused(d.path(), &pf, &["1.000e9 particles", "limit of 1e7"]);
 }

@@ -298,3 +298,50 @@ fn the_summary_csv_keeps_the_bearing_columns_and_adds_the_resolution_columns() {
         }
     }
 }
+
+/// The study is reduced block by block ([`CONE_BLOCK`] runs at a time, for bounded
+/// memory), in run order: the same records and sums on one thread as on two, progress
+/// reported after each block, and a paired comparison of a pair with itself (no spread)
+/// has p = 1/2 (no evidence either way), never NaN.
+#[test]
+fn the_study_is_reduced_in_blocks_in_run_order() {
+    use std::sync::Mutex;
+    use towed_tma::montecarlo::cones::{CONE_BLOCK, run_cone_study_progress};
+    let e = Engagement::from_scenario(&scenario()).unwrap();
+    let spec = ConeStudySpec {
+        seed: 5,
+        runs: 7..CONE_BLOCK + 10,
+        filters: vec!["ekf".into()],
+        models: vec![ArrayPoseModel::Cable],
+    };
+    let seen = Mutex::new(Vec::new());
+    let pool = |n| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .unwrap()
+    };
+    let one = pool(1)
+        .install(|| run_cone_study_progress(&e, &spec, &|d| seen.lock().unwrap().push(d)).unwrap());
+    assert_eq!(*seen.lock().unwrap(), vec![CONE_BLOCK, CONE_BLOCK + 3]);
+    let two = pool(2).install(|| run_cone_study(&e, &spec).unwrap());
+    assert_eq!(one, two);
+    let p = &one.pairs[0];
+    assert_eq!(p.n() as u64, CONE_BLOCK + 3);
+    // The final squared-error sum, by hand in run order over the kept runs.
+    let mut sum = 0.0;
+    for run in spec.runs.clone() {
+        let draw = e.draw_run(spec.seed, run).unwrap();
+        let o = e
+            .evaluate_cones(&draw, "ekf", ArrayPoseModel::Cable)
+            .unwrap();
+        if let Ok(m) = o.metrics.as_ref() {
+            if !m.lost {
+                sum += m.final_pos_err_m().powi(2);
+            }
+        }
+    }
+    assert_eq!(*p.sum_sq_pos_kept.last().unwrap(), sum);
+    let same = one.paired(p, p);
+    assert_eq!((same.mean_d_m2, same.se_d_m2, same.p), (0.0, 0.0, 0.5));
+}

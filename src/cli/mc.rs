@@ -113,22 +113,29 @@ fn run_line_array(a: &McArgs, sc: &towed_tma::scenario::Scenario) -> anyhow::Res
         )
         .into());
     }
-    let engagement = Engagement::from_scenario(sc)?;
-    montecarlo::prepare_out_dir(&a.out)?;
+    let mut sc = sc.clone();
+    a.particles
+        .apply("mc", &mut sc, filters.iter().map(String::as_str));
     let spec = cones::ConeStudySpec {
         seed: a.seed,
         runs: 0..a.runs,
         filters,
         models,
     };
+    let large = a.large.check("mc", &spec.work(&sc))?;
+    let engagement = Engagement::from_scenario(&sc)?;
+    montecarlo::prepare_out_dir(&a.out)?;
+    let bar = Progress::new("mc", a.quiet, large, a.runs, "runs");
+    let run = || cones::run_cone_study_progress(&engagement, &spec, &|d| bar.set(d));
     let study = match a.threads {
         Some(n) => rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build()
             .map_err(|e| anyhow::anyhow!("mc: cannot start {n} threads: {e}"))?
-            .install(|| cones::run_cone_study(&engagement, &spec))?,
-        None => cones::run_cone_study(&engagement, &spec)?,
+            .install(run)?,
+        None => run()?,
     };
+    bar.finish();
     cones::write_cone_study(&a.out, &study)?;
     print!("{}", cones::cone_summary_table(&study));
     note_wrote("mc", &a.out);

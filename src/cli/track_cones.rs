@@ -30,13 +30,16 @@ pub fn run(
     let size = towed_tma::limits::input_file(path, "track --cones");
     large.check("track", size.as_slice())?;
     let input = RecordedCones::from_path(path)?;
-    large.check("track", &sc.recorded_work(&input.t))?;
+    let filter = filter.unwrap_or("rpukf");
+    let mut work =
+        towed_tma::engagement::registry::tracker_work(sc, &[filter], input.t.len() as f64);
+    work.extend(sc.recorded_work(&input.t));
+    large.check("track", &work)?;
     let model = match model.unwrap_or(SensorModel::Cable) {
         SensorModel::Ship => ArrayPoseModel::Ship,
         SensorModel::Wake => ArrayPoseModel::Wake,
         SensorModel::Cable => ArrayPoseModel::Cable,
     };
-    let filter = filter.unwrap_or("rpukf");
     let points = track_cones_with_stream(sc, &input, filter, model, stream)?;
     let poses = cone_poses(sc, &input, model)?;
     out.write(&track_cones_csv(&points, &poses))?;

@@ -184,7 +184,7 @@ impl ConePair {
 
 /// A paired comparison of two pairs on the same runs: `d = e_a^2 - e_b^2` (capped final
 /// errors), its mean, standard error and the one-sided p-value of "a is no better" (normal
-/// approximation).
+/// approximation; 1/2 when the differences have no spread).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ConePaired {
     /// Runs.
@@ -230,7 +230,9 @@ impl ConeStudy {
         let mean = d.iter().sum::<f64>() / n;
         let var = d.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
         let se = (var / n).sqrt();
-        let z = if se > 0.0 { mean / se } else { f64::NAN };
+        // No spread (all differences equal, e.g. both lost in every run): no evidence either
+        // way, p = 1/2, as the bearing study's paired comparisons say.
+        let z = if se > 0.0 { mean / se } else { 0.0 };
         ConePaired {
             runs: d.len(),
             mean_d_m2: mean,
@@ -242,6 +244,24 @@ impl ConeStudy {
 
 /// Runs a line-array study on `engagement` (a line-array scenario's).
 pub fn run_cone_study(engagement: &Engagement, spec: &ConeStudySpec) -> Result<ConeStudy> {
+    run_cone_study_progress(engagement, spec, &|_| {})
+}
+
+/// Runs per block of [`run_cone_study_progress`]: the per-run outputs of one block (each
+/// pair's per-sample errors, NEES and posteriors) are held at once, about
+/// `CONE_BLOCK x pairs x samples x 24` bytes.
+pub const CONE_BLOCK: u64 = 512;
+
+/// [`run_cone_study`], calling `progress` with the number of runs done after each block of
+/// [`CONE_BLOCK`] runs. The runs of a block are computed in parallel and reduced in run
+/// order, block after block, so the sums are those of one pass in run order whatever the
+/// thread count; memory is the per-run records ([`ConeRunRecord`], 32 bytes per run and
+/// pair, reserved fallibly: [`Error::OutOfMemory`] rather than an abort) plus one block.
+pub fn run_cone_study_progress(
+    engagement: &Engagement,
+    spec: &ConeStudySpec,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<ConeStudy> {
     engagement.line_array_setup()?;
     for f in &spec.filters {
         if !crate::engagement::line_array::CONE_FILTERS.contains(&f.as_str()) {
@@ -259,41 +279,36 @@ pub fn run_cone_study(engagement: &Engagement, spec: &ConeStudySpec) -> Result<C
     let threshold = engagement.loss.threshold_m;
     type Kept = Option<(Vec<f64>, Vec<f64>)>;
     type RunOut = Vec<(ConeRunRecord, Kept, Option<Vec<f64>>)>;
-    let per_run: Vec<Result<RunOut>> = spec
-        .runs
-        .clone()
-        .into_par_iter()
-        .map(|run| {
-            let draw = engagement.draw_run(spec.seed, run)?;
-            let mut out = Vec::new();
-            for f in &spec.filters {
-                for &m in &spec.models {
-                    let o = engagement.evaluate_cones(&draw, f, m)?;
-                    let rec = match &o.metrics {
-                        Ok(met) => ConeRunRecord {
-                            final_err_capped_m: met.final_pos_err_m().min(threshold),
-                            lost: met.lost,
-                            p_true_end: o.p_true().last().copied().unwrap_or(f64::NAN),
-                            resolved_from: o.resolved_from(RESOLVED_LEVEL),
-                        },
-                        Err(_) => ConeRunRecord {
-                            final_err_capped_m: threshold,
-                            lost: true,
-                            p_true_end: f64::NAN,
-                            resolved_from: None,
-                        },
-                    };
-                    let sq = o.metrics.as_ref().ok().filter(|m| !m.lost).map(|m| {
-                        let sq = m.samples.iter().map(|s| s.pos_err_m * s.pos_err_m);
-                        (sq.collect(), m.samples.iter().map(|s| s.nees).collect())
-                    });
-                    let pt = o.metrics.as_ref().ok().map(|_| o.p_true());
-                    out.push((rec, sq, pt));
-                }
+    let one_run = |run: u64| -> Result<RunOut> {
+        let draw = engagement.draw_run(spec.seed, run)?;
+        let mut out = Vec::new();
+        for f in &spec.filters {
+            for &m in &spec.models {
+                let o = engagement.evaluate_cones(&draw, f, m)?;
+                let rec = match &o.metrics {
+                    Ok(met) => ConeRunRecord {
+                        final_err_capped_m: met.final_pos_err_m().min(threshold),
+                        lost: met.lost,
+                        p_true_end: o.p_true().last().copied().unwrap_or(f64::NAN),
+                        resolved_from: o.resolved_from(RESOLVED_LEVEL),
+                    },
+                    Err(_) => ConeRunRecord {
+                        final_err_capped_m: threshold,
+                        lost: true,
+                        p_true_end: f64::NAN,
+                        resolved_from: None,
+                    },
+                };
+                let sq = o.metrics.as_ref().ok().filter(|m| !m.lost).map(|m| {
+                    let sq = m.samples.iter().map(|s| s.pos_err_m * s.pos_err_m);
+                    (sq.collect(), m.samples.iter().map(|s| s.nees).collect())
+                });
+                let pt = o.metrics.as_ref().ok().map(|_| o.p_true());
+                out.push((rec, sq, pt));
             }
-            Ok(out)
-        })
-        .collect();
+        }
+        Ok(out)
+    };
     let mut pairs: Vec<ConePair> = spec
         .filters
         .iter()
@@ -309,24 +324,36 @@ pub fn run_cone_study(engagement: &Engagement, spec: &ConeStudySpec) -> Result<C
             })
         })
         .collect();
-    for run in per_run {
-        for (pair, (rec, sq, pt)) in pairs.iter_mut().zip(run?) {
-            pair.runs.push(rec);
-            if let Some((sq, nees)) = sq {
-                for (s, v) in pair.sum_sq_pos_kept.iter_mut().zip(sq) {
-                    *s += v;
+    let total = spec.runs.end.saturating_sub(spec.runs.start);
+    let records = usize::try_from(total).unwrap_or(usize::MAX);
+    for pair in &mut pairs {
+        pair.runs = crate::limits::try_vec(records, "line-array study: per-run records")?;
+    }
+    let mut start = spec.runs.start;
+    while start < spec.runs.end {
+        let end = spec.runs.end.min(start.saturating_add(CONE_BLOCK));
+        let block: Vec<Result<RunOut>> = (start..end).into_par_iter().map(one_run).collect();
+        for run in block {
+            for (pair, (rec, sq, pt)) in pairs.iter_mut().zip(run?) {
+                pair.runs.push(rec);
+                if let Some((sq, nees)) = sq {
+                    for (s, v) in pair.sum_sq_pos_kept.iter_mut().zip(sq) {
+                        *s += v;
+                    }
+                    for (s, v) in pair.sum_nees_kept.iter_mut().zip(nees) {
+                        *s += v;
+                    }
                 }
-                for (s, v) in pair.sum_nees_kept.iter_mut().zip(nees) {
-                    *s += v;
-                }
-            }
-            if let Some(pt) = pt {
-                pair.ran += 1;
-                for (s, v) in pair.sum_p_true.iter_mut().zip(pt) {
-                    *s += v;
+                if let Some(pt) = pt {
+                    pair.ran += 1;
+                    for (s, v) in pair.sum_p_true.iter_mut().zip(pt) {
+                        *s += v;
+                    }
                 }
             }
         }
+        progress(end - spec.runs.start);
+        start = end;
     }
     let pcrlb = engagement.nominal_cone_pcrlb()?;
     Ok(ConeStudy {
@@ -434,6 +461,9 @@ pub fn cone_summary_table(s: &ConeStudy) -> String {
         for w in ps.windows(2) {
             let (a, b) = (w[1], w[0]);
             let c = s.paired(a, b);
+            if c.runs < 2 {
+                continue; // a paired test needs two runs, as in the bearing study
+            }
             out.push_str(&format!(
                 "paired {f}: e({})^2 - e({})^2 = {:.0} +/- {:.0} m^2 (one-sided {})\n",
                 a.model.name(),
