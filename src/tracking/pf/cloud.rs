@@ -546,6 +546,31 @@ impl ParticleCloud {
     }
 }
 
+/// fdlibm's split of ln 2 for [`exp_neg`] (and its AVX2 form): `EXP_LN2_HI` has 32
+/// significant bits, so `k EXP_LN2_HI` is exact.
+pub(super) const EXP_LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+/// The low part of ln 2 (`ln 2 - EXP_LN2_HI`).
+pub(super) const EXP_LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
+/// `1.5 * 2^52`: adding it rounds to an integer held in the low mantissa bits.
+pub(super) const EXP_MAGIC: f64 = 6_755_399_441_055_744.0;
+/// The Taylor coefficients `1 / k!`, `k = 0..13`, of [`exp_neg`]'s polynomial.
+pub(super) const EXP_TAYLOR: [f64; 14] = [
+    1.0,
+    1.0,
+    0.5,
+    1.0 / 6.0,
+    1.0 / 24.0,
+    1.0 / 120.0,
+    1.0 / 720.0,
+    1.0 / 5040.0,
+    1.0 / 40_320.0,
+    1.0 / 362_880.0,
+    1.0 / 3_628_800.0,
+    1.0 / 39_916_800.0,
+    1.0 / 479_001_600.0,
+    1.0 / 6_227_020_800.0,
+];
+
 /// `exp(x)` for `x <= 0`, branch-free (so that loops over it vectorise): `x` is clamped to
 /// `[-700, 0]` (weights below `e^-700` are zero for every purpose here), split as
 /// `x = k ln 2 + r` with `|r| <= ln 2 / 2` (two-part Cody-Waite constant), `e^r` by its
@@ -553,10 +578,9 @@ impl ParticleCloud {
 /// the exponent bits. Relative error below 1e-15 (tested against `f64::exp`).
 #[inline(always)]
 pub(crate) fn exp_neg(x: f64) -> f64 {
-    // fdlibm's split of ln 2: LN2_HI has 32 significant bits, so k LN2_HI is exact.
-    const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
-    const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
-    const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
+    const LN2_HI: f64 = EXP_LN2_HI;
+    const LN2_LO: f64 = EXP_LN2_LO;
+    const MAGIC: f64 = EXP_MAGIC;
     let x = x.clamp(-700.0, 0.0);
     let t = x * std::f64::consts::LOG2_E + MAGIC;
     let kf = t - MAGIC;
@@ -565,22 +589,7 @@ pub(crate) fn exp_neg(x: f64) -> f64 {
     let r = (x - kf * LN2_HI) - kf * LN2_LO;
     // e^r = sum_k r^k / k! (k = 0..13) by Estrin's scheme: pairs, then pairs of pairs (a
     // dependency chain of four multiply-adds instead of Horner's thirteen).
-    const C: [f64; 14] = [
-        1.0,
-        1.0,
-        0.5,
-        1.0 / 6.0,
-        1.0 / 24.0,
-        1.0 / 120.0,
-        1.0 / 720.0,
-        1.0 / 5040.0,
-        1.0 / 40_320.0,
-        1.0 / 362_880.0,
-        1.0 / 3_628_800.0,
-        1.0 / 39_916_800.0,
-        1.0 / 479_001_600.0,
-        1.0 / 6_227_020_800.0,
-    ];
+    const C: [f64; 14] = EXP_TAYLOR;
     let r2 = r * r;
     let r4 = r2 * r2;
     let r8 = r4 * r4;

@@ -21,6 +21,7 @@ use std::arch::x86_64::{
     _mm256_sub_pd,
 };
 
+use super::cloud::{EXP_LN2_HI, EXP_LN2_LO, EXP_MAGIC, EXP_TAYLOR};
 use super::fused::{Pass1, Pass2};
 
 /// `a ? b : c` lane by lane (`a` a comparison's mask).
@@ -79,25 +80,10 @@ fn atan2_x4(y: __m256d, x: __m256d) -> __m256d {
 #[inline]
 #[target_feature(enable = "avx2")]
 fn exp_neg_x4(x: __m256d) -> __m256d {
-    const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
-    const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
-    const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
-    const C: [f64; 14] = [
-        1.0,
-        1.0,
-        0.5,
-        1.0 / 6.0,
-        1.0 / 24.0,
-        1.0 / 120.0,
-        1.0 / 720.0,
-        1.0 / 5040.0,
-        1.0 / 40_320.0,
-        1.0 / 362_880.0,
-        1.0 / 3_628_800.0,
-        1.0 / 39_916_800.0,
-        1.0 / 479_001_600.0,
-        1.0 / 6_227_020_800.0,
-    ];
+    const LN2_HI: f64 = EXP_LN2_HI;
+    const LN2_LO: f64 = EXP_LN2_LO;
+    const MAGIC: f64 = EXP_MAGIC;
+    const C: [f64; 14] = EXP_TAYLOR;
     let s = |v: f64| _mm256_set1_pd(v);
     let (lo, hi) = (s(-700.0), s(0.0));
     let x = select(_mm256_cmp_pd::<_CMP_LT_OQ>(x, lo), lo, x);
