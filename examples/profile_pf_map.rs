@@ -6,13 +6,16 @@
 //! cargo build --release --example profile_pf_map
 //! valgrind --tool=callgrind target/release/examples/profile_pf_map map 20
 //! valgrind --tool=callgrind target/release/examples/profile_pf_map pf 5
+//! valgrind --tool=callgrind target/release/examples/profile_pf_map gsckf 100
+//! valgrind --tool=callgrind target/release/examples/profile_pf_map ukf 1000
 //! ```
 
 use std::hint::black_box;
 
 use towed_tma::tracking::{
-    BatchMap, MapConfig, NearlyConstantVelocity, ParticleFilter, PfConfig, RunStream, TrackContext,
-    TrackPoint, Tracker, run_tracker_into,
+    BatchMap, GaussianTracker, GsCkf, GsCkfConfig, MapConfig, NearlyConstantVelocity,
+    ParticleFilter, PfConfig, RunStream, SigmaPointKf, TrackContext, TrackPoint, Tracker,
+    run_tracker_into,
 };
 
 #[path = "../benchmarks/common/hull_run.rs"]
@@ -27,7 +30,12 @@ fn main() {
     let tracker: Box<dyn Tracker> = match which.as_str() {
         "map" => Box::new(BatchMap::new("map", MapConfig::default()).unwrap()),
         "pf" => Box::new(ParticleFilter::new("pf", PfConfig::with_particles(4096)).unwrap()),
-        other => panic!("unknown tracker {other} (map or pf)"),
+        "gsckf" => Box::new(GsCkf::new("gsckf", GsCkfConfig::default()).unwrap()),
+        "ukf" => Box::new(GaussianTracker::new(
+            "ukf",
+            SigmaPointKf::unscented(1.0, 2.0, -1.0).unwrap(),
+        )),
+        other => panic!("unknown tracker {other} (map, pf, gsckf or ukf)"),
     };
     let ctx = TrackContext {
         prior: &prior,

@@ -76,16 +76,12 @@ use crate::error::{Error, Result};
 
 use super::bank::{RangeSpan, initial_mixture, prune};
 use super::bearing::BearingMeasurement;
-use super::filter::{Filter, Innovation};
+use super::filter::Innovation;
 use super::mixture;
-use super::models::MeasurementModel;
 use super::ncv::NearlyConstantVelocity;
 use super::sigma::SigmaPointKf;
-use super::state::{
-    GaussianState, STATE_DIM, StateMatrix, StateVector, check_spd, cholesky, symmetrise,
-};
+use super::state::GaussianState;
 use super::tracker::{TrackContext, Tracker, TrackerExtras, TrackerRun};
-use crate::units;
 
 /// The configuration of a [`GsCkf`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -167,6 +163,9 @@ pub struct GsCkf {
     name: String,
     ckf: SigmaPointKf,
     config: GsCkfConfig,
+    /// `ln` of the three-way split's weights `2/3, 1/6, 1/6` ([`split_three`]), computed
+    /// once (the same `ln` calls a split used to make each time: the same bits).
+    ln_split_weights: [f64; 3],
 }
 
 impl GsCkf {
@@ -177,6 +176,7 @@ impl GsCkf {
             name: name.into(),
             ckf: SigmaPointKf::cubature(),
             config,
+            ln_split_weights: split::SPLIT_WEIGHTS.map(f64::ln),
         })
     }
 
@@ -222,6 +222,8 @@ impl GsCkf {
             innovation: None,
             t_s: first.t_s,
             splits: 0,
+            scratch: StepParts::default(),
+            weights: Vec::new(),
         })
     }
 }
@@ -251,6 +253,10 @@ pub struct GsCkfRun<'a> {
     innovation: Option<Innovation<1>>,
     t_s: f64,
     splits: usize,
+    /// The step's buffers, kept from step to step so that a step allocates nothing.
+    scratch: StepParts,
+    /// Weights computed from log-weights, likewise kept.
+    weights: Vec<f64>,
 }
 
 impl GsCkfRun<'_> {
@@ -270,82 +276,20 @@ impl GsCkfRun<'_> {
     }
 }
 
+mod components;
 pub mod cones;
 mod split;
+use components::{StepParts, step_components_into};
 pub use cones::run_gsckf_cones;
 pub use split::{Nonlinearity, nonlinearity, split_three, split_two};
-use split::{nonlinearity_with_points, split_three_with};
-
-/// The cubature Kalman filter's update (as [`SigmaPointKf::cubature`] computes it) of the
-/// Gaussian `state` whose points are `state.mean +/- L e_i` for the given factor
-/// `L = chol(n P)` (so that sub-components sharing a covariance share the factor). The
-/// posterior's definiteness is not checked here: a split component's posteriors are merged,
-/// and the merge checks its result.
-///
-/// Generic over the measurement (a bearing, or a line array's conical angle): residuals are
-/// wrapped into (-pi, pi], which leaves a cone's differences (of angles in `[0, pi]`)
-/// unchanged.
-fn cubature_update<M: MeasurementModel<1>>(
-    state: &GaussianState,
-    l: &StateMatrix,
-    z: f64,
-    model: &M,
-) -> Result<(GaussianState, Innovation<1>)> {
-    let x = &state.mean;
-    let z0 = model.predict(x)[0];
-    let mut zs = [0.0; 2 * STATE_DIM];
-    let mut mean_off = 0.0;
-    for i in 0..STATE_DIM {
-        let col: StateVector = l.column(i).into_owned();
-        zs[i] = model.predict(&(x + col))[0];
-        zs[STATE_DIM + i] = model.predict(&(x - col))[0];
-    }
-    for z in &zs {
-        mean_off += units::wrap_pi(z - z0);
-    }
-    let w = 1.0 / (2 * STATE_DIM) as f64;
-    let z_bar = units::wrap_pi(z0 + w * mean_off);
-    let mut s = model.noise()[(0, 0)];
-    let mut pxz = StateVector::zeros();
-    for i in 0..STATE_DIM {
-        let rp = units::wrap_pi(zs[i] - z_bar);
-        let rm = units::wrap_pi(zs[STATE_DIM + i] - z_bar);
-        s += w * (rp * rp + rm * rm);
-        pxz += l.column(i) * (w * (rp - rm));
-    }
-    if !(s > 0.0 && s.is_finite()) {
-        return Err(Error::NonFinite {
-            context: "GS-CKF update: innovation covariance".to_string(),
-        });
-    }
-    let k = pxz / s;
-    let nu = units::wrap_pi(z - z_bar);
-    let mean = x + k * nu;
-    let cov = symmetrise(&(state.cov - k * pxz.transpose()));
-    let out = GaussianState { mean, cov };
-    out.check_finite("GS-CKF update")?;
-    Ok((
-        out,
-        Innovation {
-            value: nalgebra::Vector1::new(nu),
-            cov: nalgebra::Matrix1::new(s),
-            nis: nu * nu / s,
-        },
-    ))
-}
 
 impl TrackerRun for GsCkfRun<'_> {
     fn step(&mut self, m: &BearingMeasurement) -> Result<()> {
         let cfg = &self.gs.config;
         let dt = m.t_s - self.t_s;
-        let StepParts {
-            states,
-            mut log_w,
-            nonlin,
-            mut prior_log_w,
-            innovations,
-            splits,
-        } = step_components(
+        // The step works in `scratch`; the run's components change only when it succeeds.
+        let p = &mut self.scratch;
+        step_components_into(
             self.gs,
             self.motion,
             &self.states,
@@ -353,21 +297,22 @@ impl TrackerRun for GsCkfRun<'_> {
             dt,
             &m.value,
             &m.model,
+            p,
         )?;
-        let mut states = states;
-        mixture::normalise_log_weights(&mut prior_log_w)?;
-        let innovation =
-            mixture::mixture_innovation(&mixture::weights_of(&prior_log_w), &innovations);
-        mixture::normalise_log_weights(&mut log_w)?;
-        let summary = mixture::merge(&mixture::weights_of(&log_w), &states)?;
+        mixture::normalise_log_weights(&mut p.prior_log_w)?;
+        mixture::weights_into(&p.prior_log_w, &mut self.weights);
+        let innovation = mixture::mixture_innovation(&self.weights, &p.innovations);
+        mixture::normalise_log_weights(&mut p.log_w)?;
+        mixture::weights_into(&p.log_w, &mut self.weights);
+        let summary = mixture::merge(&self.weights, &p.states)?;
         if cfg.keep_splits {
-            prune(&mut states, &mut log_w, cfg.replace_below)?;
+            prune(&mut p.states, &mut p.log_w, cfg.replace_below)?;
         } else {
-            replace_negligible(&mut states, &mut log_w, &nonlin, cfg.replace_below)?;
+            replace_negligible(&mut p.states, &mut p.log_w, &p.nonlin, cfg.replace_below)?;
         }
-        self.splits += splits;
-        self.states = states;
-        self.log_w = log_w;
+        self.splits += p.splits;
+        std::mem::swap(&mut self.states, &mut p.states);
+        std::mem::swap(&mut self.log_w, &mut p.log_w);
         self.summary = summary;
         self.innovation = Some(innovation);
         self.t_s = m.t_s;
@@ -385,146 +330,6 @@ impl TrackerRun for GsCkfRun<'_> {
     fn extras(&self) -> TrackerExtras {
         mixture::mixture_extras(&self.log_w)
     }
-}
-
-/// What one step of the components gives before the mixture is normalised: the updated
-/// (sub-)components with their log-weights (prior log-weight plus log-likelihood) and
-/// nonlinearity measures, the prior log-weights and innovations of every update (for the
-/// mixture innovation), and the number of three-way splits.
-pub(crate) struct StepParts {
-    pub(crate) states: Vec<GaussianState>,
-    pub(crate) log_w: Vec<f64>,
-    pub(crate) nonlin: Vec<f64>,
-    pub(crate) prior_log_w: Vec<f64>,
-    pub(crate) innovations: Vec<Innovation<1>>,
-    pub(crate) splits: usize,
-}
-
-/// Steps 1 to 4 of the module documentation for every component of `(in_states,
-/// in_log_w)` with the measurement `value` of `model` after `dt`; the component loop of
-/// [`GsCkfRun`]'s step, shared with the line-array mixture ([`cones`]). `Err` when no
-/// component could be updated (the first error).
-pub(crate) fn step_components<M: MeasurementModel<1>>(
-    gs: &GsCkf,
-    motion: &NearlyConstantVelocity,
-    in_states: &[GaussianState],
-    in_log_w: &[f64],
-    dt: f64,
-    value: &nalgebra::Vector1<f64>,
-    model: &M,
-) -> Result<StepParts> {
-    let cfg = &gs.config;
-    let ckf = &gs.ckf;
-    let n = in_states.len();
-    let mut states = Vec::with_capacity(n + 2);
-    let mut log_w = Vec::with_capacity(n + 2);
-    let mut nonlin = Vec::with_capacity(n + 2);
-    let mut prior_log_w = Vec::with_capacity(3 * n);
-    let mut innovations = Vec::with_capacity(3 * n);
-    let mut first_error: Option<Error> = None;
-    let mut alive = n;
-    let mut splits = 0;
-    for (s, &lw) in in_states.iter().zip(in_log_w) {
-        let res: Result<()> = (|| {
-            let pred = ckf.predict(s, motion, dt)?;
-            let (nl, pts, zs) = nonlinearity_with_points(ckf, &pred.state, model)?;
-            let nu = nl.measure;
-            let may_split = !cfg.keep_splits || alive + 2 <= cfg.max_components;
-            if nu > cfg.split_threshold && may_split {
-                let (ws, subs) = split_three_with(
-                    &pred.state,
-                    &nl.direction,
-                    nl.direction_mahalanobis2,
-                    cfg.eta,
-                )?;
-                // The three share one covariance, hence one factor of their points.
-                let factor = cholesky(subs[0].cov * 4.0, "GS-CKF split: sub-covariance")?;
-                let mut sub_states = [pred.state; 3];
-                let mut sub_lw = [0.0; 3];
-                let mut ns = 0;
-                for (wa, sub) in ws.iter().zip(&subs) {
-                    match cubature_update(sub, factor.l(), value[0], model) {
-                        Ok((st, inn)) => {
-                            let lp = lw + wa.ln();
-                            prior_log_w.push(lp);
-                            innovations.push(inn);
-                            sub_lw[ns] = lp + mixture::log_likelihood(&inn);
-                            sub_states[ns] = st;
-                            ns += 1;
-                        }
-                        Err(e) => {
-                            first_error.get_or_insert(e);
-                        }
-                    }
-                }
-                if ns == 0 {
-                    return Err(first_error.clone().unwrap_or_else(|| {
-                        Error::invalid("GS-CKF", "split", "no sub-component updated")
-                    }));
-                }
-                let (sub_states, sub_lw) = (&sub_states[..ns], &sub_lw[..ns]);
-                splits += 1;
-                if cfg.keep_splits {
-                    for st in sub_states {
-                        check_spd(&st.cov, "GS-CKF update: sub-component covariance")?;
-                    }
-                    alive += ns - 1;
-                    for (st, l) in sub_states.iter().zip(sub_lw) {
-                        states.push(*st);
-                        log_w.push(*l);
-                        nonlin.push(nu);
-                    }
-                } else {
-                    let total = log_sum_exp(sub_lw);
-                    let mut rel = [0.0; 3];
-                    for (r, l) in rel.iter_mut().zip(sub_lw) {
-                        *r = (l - total).exp();
-                    }
-                    states.push(mixture::merge(&rel[..ns], sub_states)?);
-                    log_w.push(total);
-                    nonlin.push(nu);
-                }
-            } else {
-                let u = if pred.propagated.is_none() {
-                    // The same points and bearings `ckf.update` would draw and evaluate.
-                    let zs = zs.map(nalgebra::Vector1::new);
-                    ckf.update_from_points(&pred.state, &pts, &zs, value, model)?
-                } else {
-                    ckf.update(&pred, value, model)?
-                };
-                prior_log_w.push(lw);
-                innovations.push(u.innovation);
-                log_w.push(lw + mixture::log_likelihood(&u.innovation));
-                states.push(u.state);
-                nonlin.push(nu);
-            }
-            Ok(())
-        })();
-        if let Err(e) = res {
-            first_error.get_or_insert(e);
-            alive -= 1;
-        }
-    }
-    if states.is_empty() {
-        return Err(first_error
-            .unwrap_or_else(|| Error::invalid("GS-CKF", "components", "no component left")));
-    }
-    Ok(StepParts {
-        states,
-        log_w,
-        nonlin,
-        prior_log_w,
-        innovations,
-        splits,
-    })
-}
-
-fn log_sum_exp(l: &[f64]) -> f64 {
-    let a = l.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    if !a.is_finite() {
-        return a;
-    }
-    a + l.iter().map(|x| (x - a).exp()).sum::<f64>().ln()
 }
 
 /// The authors' `check_components` (module documentation, step 6) on normalised
@@ -549,12 +354,15 @@ pub fn replace_negligible(
     }
     states.remove(worst);
     log_w.remove(worst);
-    let mut nl: Vec<f64> = nonlin.to_vec();
-    nl.remove(worst);
-    let (pick, _) =
-        nl.iter().enumerate().fold(
+    // The most nonlinear of the rest (the first on ties), as an index after the removal.
+    let (pick, _) = nonlin
+        .iter()
+        .enumerate()
+        .filter(|&(i, _)| i != worst)
+        .map(|(i, &v)| (if i > worst { i - 1 } else { i }, v))
+        .fold(
             (0, f64::NEG_INFINITY),
-            |a, (i, &v)| if v > a.1 { (i, v) } else { a },
+            |a, (i, v)| if v > a.1 { (i, v) } else { a },
         );
     let [a, b] = split_two(&states[pick])?;
     let half = log_w[pick] - std::f64::consts::LN_2;

@@ -61,6 +61,12 @@ pub fn weights_of(log_w: &[f64]) -> Vec<f64> {
     log_w.iter().map(|l| l.exp()).collect()
 }
 
+/// [`weights_of`] into `out` (cleared first), reusing its allocation.
+pub fn weights_into(log_w: &[f64], out: &mut Vec<f64>) {
+    out.clear();
+    out.extend(log_w.iter().map(|l| l.exp()));
+}
+
 /// The moment-matched Gaussian of the mixture `sum_i w_i N(m_i, P_i)`, given normalised
 /// weights (summing to one, see the module documentation). A single component is returned
 /// as it is (bit for bit). `Err(Invalid)` for an empty mixture or mismatched lengths; the

@@ -44,7 +44,8 @@ use super::super::mixture;
 use super::super::ncv::NearlyConstantVelocity;
 use super::super::run::{FilterFailure, time_step};
 use super::super::state::GaussianState;
-use super::{GsCkf, StepParts, log_sum_exp, replace_negligible, step_components};
+use super::components::{StepParts, log_sum_exp, step_components};
+use super::{GsCkf, replace_negligible};
 
 /// The mirror of an array pose in the x axis of its frame: `y -> -y`, heading `->
 /// -heading` (written `0 - v`, so that a zero stays `+0`).

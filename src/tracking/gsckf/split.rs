@@ -188,6 +188,9 @@ pub(super) fn leading_eigenvector(m: &StateMatrix, context: &str) -> Result<Stat
     leading_eigen(m, context).map(|(_, v)| v)
 }
 
+/// The weights of the three-way split: the central component and the two displaced ones.
+pub(super) const SPLIT_WEIGHTS: [f64; 3] = [2.0 / 3.0, 1.0 / 6.0, 1.0 / 6.0];
+
 /// The three-component split of `state` along `dir` with displacement `eta` (module
 /// documentation, step 3): `(weights, states)` with weights `2/3, 1/6, 1/6`.
 pub fn split_three(
@@ -215,7 +218,7 @@ pub(super) fn split_three_with(
     let cov = symmetrise(&(state.cov - vn * vn.transpose() * (eta * eta)));
     let off = vn * (3f64.sqrt() * eta);
     Ok((
-        [2.0 / 3.0, 1.0 / 6.0, 1.0 / 6.0],
+        SPLIT_WEIGHTS,
         [
             GaussianState::new(state.mean, cov),
             GaussianState::new(state.mean + off, cov),

@@ -2,6 +2,7 @@
 
 use super::*;
 use crate::tracking::BearingModel;
+use crate::tracking::state::{StateMatrix, StateVector, cholesky};
 use nalgebra::Vector2;
 
 fn wide() -> GaussianState {
@@ -71,4 +72,42 @@ fn replacement_drops_the_smallest_and_splits_the_most_nonlinear() {
     assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-14);
     // Component 1 (nonlinearity 0.5) was split: two halves of 0.39995 / 0.99995.
     assert!((w[1] - w[2]).abs() < 1e-15 && (w[1] - 0.39995 / 0.99995 / 2.0).abs() < 1e-12);
+}
+
+/// The component split after a replacement is the most nonlinear of those left, the first
+/// of equals, counted after the removal: with the negligible one first, last, or between
+/// two equal maxima.
+#[test]
+fn replacement_picks_the_most_nonlinear_of_the_rest() {
+    let s = wide();
+    let marked = |k: usize| {
+        let mut m = s;
+        m.mean[2] = k as f64;
+        m
+    };
+    // (log-weights' negligible index, nonlinearities, index expected to be split after the
+    // removal, counted among the survivors)
+    let cases: [(usize, [f64; 4], usize); 4] = [
+        (0, [0.9, 0.2, 0.7, 0.5], 1),
+        (3, [0.2, 0.6, 0.1, 0.9], 1),
+        (1, [0.8, 0.3, 0.8, 0.1], 0),
+        (2, [0.1, 0.4, 0.99, 0.4], 1),
+    ];
+    for (worst, nonlin, pick) in cases {
+        let mut states: Vec<_> = (0..4).map(marked).collect();
+        let mut lw = vec![0.25f64.ln(); 4];
+        lw[worst] = 1e-9f64.ln();
+        replace_negligible(&mut states, &mut lw, &nonlin, 1e-4).unwrap();
+        assert_eq!(states.len(), 4);
+        let survivors: Vec<usize> = (0..4).filter(|&i| i != worst).collect();
+        let split = survivors[pick] as f64;
+        // The two halves of the split component sit at `pick` and `pick + 1`, both with
+        // its marker; the others keep theirs.
+        assert_eq!(states[pick].mean[2], split, "case {worst}");
+        assert_eq!(states[pick + 1].mean[2], split, "case {worst}");
+        assert!(
+            states[pick].mean[0] != states[pick + 1].mean[0],
+            "the halves are displaced"
+        );
+    }
 }
