@@ -90,27 +90,11 @@ pub(crate) struct StepParts {
 }
 
 /// Steps 1 to 4 of the module documentation for every component of `(in_states,
-/// in_log_w)` with the measurement `value` of `model` after `dt`; the component loop of
-/// [`GsCkfRun`]'s step, shared with the line-array mixture ([`cones`]). `Err` when no
-/// component could be updated (the first error).
-pub(crate) fn step_components<M: MeasurementModel<1>>(
-    gs: &GsCkf,
-    motion: &NearlyConstantVelocity,
-    in_states: &[GaussianState],
-    in_log_w: &[f64],
-    dt: f64,
-    value: &nalgebra::Vector1<f64>,
-    model: &M,
-) -> Result<StepParts> {
-    let mut parts = StepParts::default();
-    step_components_into(
-        gs, motion, in_states, in_log_w, dt, value, model, &mut parts,
-    )?;
-    Ok(parts)
-}
-
-/// [`step_components`] into `parts` (cleared first; its buffers are reused). On `Err` the
-/// contents of `parts` are unspecified.
+/// in_log_w)` with the measurement `value` of `model` after `dt`, into `parts` (cleared
+/// first; its buffers are reused, so a run's steps allocate nothing): the component loop of
+/// [`super::GsCkfRun`]'s step, shared with the line-array mixture ([`super::cones`]). `Err`
+/// when no component could be updated (the first error); the contents of `parts` are then
+/// unspecified.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn step_components_into<M: MeasurementModel<1>>(
     gs: &GsCkf,

@@ -44,7 +44,7 @@ use super::super::mixture;
 use super::super::ncv::NearlyConstantVelocity;
 use super::super::run::{FilterFailure, time_step};
 use super::super::state::GaussianState;
-use super::components::{StepParts, log_sum_exp, step_components};
+use super::components::{StepParts, log_sum_exp, step_components_into};
 use super::{GsCkf, replace_negligible};
 
 /// The mirror of an array pose in the x axis of its frame: `y -> -y`, heading `->
@@ -234,7 +234,8 @@ fn step_sides(
             continue;
         }
         let model = LineArrayModel::new(&poses[i], target_depth_m, noise.sd_at(z))?;
-        match step_components(
+        let mut p = StepParts::default();
+        match step_components_into(
             gs,
             motion,
             &side.states,
@@ -242,8 +243,9 @@ fn step_sides(
             dt,
             &Vector1::new(z),
             &model,
+            &mut p,
         ) {
-            Ok(p) => parts[i] = Some(p),
+            Ok(()) => parts[i] = Some(p),
             Err(e) => {
                 first_error.get_or_insert(e);
                 side.states.clear();
