@@ -12,7 +12,7 @@
 # (SCENARIO: `embedded` or a name under scenarios/ without .toml; default all of them.
 # scenarios/paper.toml is the embedded default itself, so it is run once, as `embedded`.)
 # (`nice -n 19 tools/long-run.sh target/release/towed-tma /tmp/long-run` on a shared machine;
-# about 17 s of one core per 1000 runs of one scenario, so some 1.5 core-hours in all.)
+# about 10 core-hours in all: README.md, "the long-run check", has the last pass.)
 set -uo pipefail
 BIN=$(realpath "${1:?towed-tma binary}"); OUT=${2:?output directory}
 RUNS=${3:-100000}; SHARDS=${4:-10}
