@@ -257,6 +257,7 @@ pub mod cones;
 mod fused;
 #[cfg(target_arch = "x86_64")]
 mod fused_avx2;
+mod resample;
 mod rng;
 mod simd;
 use cloud::ParticleCloud;

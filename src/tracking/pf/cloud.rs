@@ -29,8 +29,9 @@ pub(crate) struct ParticleCloud {
     noise: Vec<f32>,
     /// Scratch: residuals, and the copies made by resampling.
     pub(super) scratch: [Vec<f64>; 4],
-    /// Scratch for resampling: `marks[k]` counts the particles whose copies end at `k`.
-    marks: Vec<u32>,
+    /// Scratch for resampling: `marks[k]` is the number of particles whose copies end at
+    /// or before `k` (see [`ParticleCloud::resample_systematic`]).
+    pub(super) marks: Vec<u32>,
     /// Effective sample size after the last normalisation.
     pub(crate) ess: f64,
     /// A kernel covariance `h^2 S` whose Gaussian move is still to be drawn (with the next
@@ -467,57 +468,6 @@ impl ParticleCloud {
             }
         }
         Ok(())
-    }
-
-    /// Systematic resampling (Kitagawa 1996): one uniform `u0 ~ U[0, 1/N)`; the `k`-th new
-    /// particle is the first `j` whose cumulative weight `C_j` exceeds `u0 + k/N`. Every
-    /// particle is copied `floor(N w^j)` or `ceil(N w^j)` times. Weights become `1/N`.
-    ///
-    /// Without a data-dependent branch: the copies of particle `j` end at
-    /// `e_j = ceil(N C_j - N u0)` (clamped to `[0, N]`: the number of `k >= 0` with
-    /// `u0 + k/N < C_j`), so the `k`-th new particle is `#{j : e_j <= k}`, a running sum of
-    /// the counts `marks[e] = #{j : e_j = e}`.
-    #[inline(always)]
-    pub(crate) fn resample_systematic(&mut self, rng: &mut ParticleRng) {
-        let n = self.len();
-        let nf = n as f64;
-        let step = 1.0 / nf;
-        let shift = rng.uniform();
-        let marks = &mut self.marks[..=n];
-        marks.fill(0);
-        let mut cum = 0.0;
-        for &w in &self.w[..n] {
-            cum += w;
-            // ceil(y) for y in [0, n]: the truncation, plus one if it was inexact.
-            let y = (cum * nf - shift).clamp(0.0, nf);
-            let t = y as u32;
-            let e = t + u32::from((t as f64) < y);
-            // e <= n always (the `min` only lets the compiler drop the bounds check).
-            marks[(e as usize).min(n)] += 1;
-        }
-        let [sx, sy, svx, svy] = &mut self.scratch;
-        let (x, y, vx, vy) = (&self.x[..n], &self.y[..n], &self.vx[..n], &self.vy[..n]);
-        let mut j = 0usize;
-        let last = n - 1;
-        let it = marks[..n]
-            .iter()
-            .zip(sx[..n].iter_mut().zip(&mut sy[..n]))
-            .zip(svx[..n].iter_mut().zip(&mut svy[..n]));
-        for ((&m, (a, b)), (c, d)) in it {
-            j += m as usize;
-            let i = j.min(last);
-            *a = x[i];
-            *b = y[i];
-            *c = vx[i];
-            *d = vy[i];
-        }
-        std::mem::swap(&mut self.x, sx);
-        std::mem::swap(&mut self.y, sy);
-        std::mem::swap(&mut self.vx, svx);
-        std::mem::swap(&mut self.vy, svy);
-        self.w.fill(step);
-        self.logw.fill(-nf.ln());
-        self.ess = nf;
     }
 
     /// The kernel move of step 5: `x^i += h D e^i` (or the shrunk form), `D D^T` the

@@ -422,9 +422,22 @@ fn avx2_passes_give_the_same_bits_as_the_portable_ones() {
     let k = -0.5 / (0.02f64 * 0.02);
     let (mut la, mut lb) = (logw.clone(), logw.clone());
     let (mut ra, mut rb) = (vec![0.0; n], vec![0.0; n]);
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    // Also fewer particles than the interleaved blocks take at once, and counts that leave
+    // one to three single blocks after them.
+    for n4 in [4, 8, 12, 20, 1012, 1016, 1020] {
+        let (mut la, mut lb) = (logw.clone(), logw.clone());
+        let (mut ra, mut rb) = (vec![0.0; n], vec![0.0; n]);
+        let a = pass1((&x, &y, &w), &mut la, &mut ra, (sx, sy), (ux, uy), k, n4);
+        let b = pass1_portable((&x, &y, &w), &mut lb, &mut rb, (sx, sy), (ux, uy), k, n4);
+        assert_eq!(bits(&ra), bits(&rb), "{n4}");
+        assert_eq!(bits(&la), bits(&lb), "{n4}");
+        assert_eq!(bits(&a.m1), bits(&b.m1), "{n4}");
+        assert_eq!(bits(&a.mx), bits(&b.mx), "{n4}");
+        assert_eq!(bits(&a.fin), bits(&b.fin), "{n4}");
+    }
     let a = pass1((&x, &y, &w), &mut la, &mut ra, (sx, sy), (ux, uy), k, n);
     let b = pass1_portable((&x, &y, &w), &mut lb, &mut rb, (sx, sy), (ux, uy), k, n);
-    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     assert_eq!(bits(&ra), bits(&rb));
     assert_eq!(bits(&la), bits(&lb));
     assert_eq!(bits(&a.m1), bits(&b.m1));
@@ -442,5 +455,58 @@ fn avx2_passes_give_the_same_bits_as_the_portable_ones() {
         assert_eq!(bits(&wa), bits(&wb));
         assert_eq!(bits(&a.m2), bits(&b.m2));
         assert_eq!(bits(&a.total), bits(&b.total));
+    }
+}
+
+/// Systematic resampling with the stores and running maximum gives the same particles as
+/// the counts and running sum it replaced (`resample_systematic_by_counts`), and leaves the
+/// generator in the same state: over weights with long runs of zeros and of negligible
+/// weights (where consecutive particles share the end of their copies), a few dominant
+/// particles, a weight at the very end, equal weights, and a particle count that is not a
+/// multiple of four.
+#[test]
+fn resampling_by_stores_gives_the_same_particles_as_by_counts() {
+    let state = GaussianState::new(
+        StateVector::new(1.0, -2.0, 0.5, 0.25),
+        StateMatrix::from_diagonal(&StateVector::new(4.0, 1.0, 0.25, 0.01)),
+    );
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    for n in [16usize, 203, 1024] {
+        let mut rng = ParticleRng::from_rng(&mut ChaCha8Rng::seed_from_u64(n as u64));
+        let base = ParticleCloud::from_gaussian(&state, n, &mut rng).unwrap();
+        let shapes: [&dyn Fn(usize) -> f64; 5] = [
+            &|i| if i % 97 == 3 { 1.0 } else { 0.0 },
+            &|i| {
+                if i % 13 == 0 {
+                    -0.5 * (i as f64)
+                } else {
+                    -800.0
+                }
+            },
+            &|i| -((i as f64 * 0.37).sin() * 6.0).powi(2),
+            &|i| if i + 1 == n { 0.0 } else { -1e3 },
+            &|_| 0.0,
+        ];
+        for (s, shape) in shapes.iter().enumerate() {
+            let mut c = base.clone();
+            for (i, l) in c.logw.iter_mut().enumerate() {
+                *l = shape(i);
+            }
+            c.normalise().unwrap();
+            for seed in 0..8u64 {
+                let (mut a, mut b) = (c.clone(), c.clone());
+                let mut ra = ParticleRng::from_rng(&mut ChaCha8Rng::seed_from_u64(100 + seed));
+                let mut rb = ra.clone();
+                a.resample_systematic(&mut ra);
+                b.resample_systematic_by_counts(&mut rb);
+                for (p, q) in [(&a.x, &b.x), (&a.y, &b.y), (&a.vx, &b.vx), (&a.vy, &b.vy)] {
+                    assert_eq!(bits(p), bits(q), "n {n}, shape {s}, seed {seed}");
+                }
+                assert_eq!(bits(&a.w), bits(&b.w));
+                assert_eq!(bits(&a.logw), bits(&b.logw));
+                assert_eq!(a.ess.to_bits(), b.ess.to_bits());
+                assert_eq!(ra.uniform().to_bits(), rb.uniform().to_bits());
+            }
+        }
     }
 }
