@@ -143,8 +143,10 @@ impl PfConfig {
 /// seed, the run and the name): the filter is bit-identical on any thread, in any shard,
 /// whichever other trackers run. The normals are drawn sixteen at a time by a branch-free
 /// Box-Muller transform in single precision (each normal within `1e-6 (1 + |z|)` of the
-/// exact transform of its uniforms, `|z| <= 6.66`), a loop the compiler vectorises eight
-/// lanes wide; the generator and the transform are described in
+/// exact transform of its uniforms, `|z| <= 6.66`), eight lanes wide (AVX2 intrinsics,
+/// two registers interleaved, where the processor has them: `src/tracking/pf/rng_avx2.rs`;
+/// else a loop the compiler vectorises; the same bits); the generator and the transform
+/// are described in
 /// `src/tracking/pf/rng.rs`. Single precision is ample there: the normals only scale the
 /// process noise and the kernel move, whose errors of `1e-6` relative are four orders
 /// below the filter's own Monte Carlo error (`N^-1/2`, 1.6 % at 4096 particles); the
@@ -259,6 +261,8 @@ mod fused;
 mod fused_avx2;
 mod resample;
 mod rng;
+#[cfg(target_arch = "x86_64")]
+mod rng_avx2;
 mod simd;
 use cloud::ParticleCloud;
 #[cfg(test)]

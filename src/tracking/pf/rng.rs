@@ -299,7 +299,8 @@ impl ParticleRng {
     }
 
     /// The portable body of [`ParticleRng::fill_normals`]: in two passes over the buffer
-    /// (the words, then the transform), each a short loop that the compiler vectorises.
+    /// (the words, then the transform, [`ParticleRng::transform`]: AVX2 intrinsics where
+    /// the processor has them, else a short loop that the compiler vectorises).
     /// With `m = ceil(len / 2)` pairs, pair `i` takes the 32-bit words `i` and `m + i` and
     /// gives the normals `i` and `m + i` (the last one dropped for an odd length).
     #[inline(always)]
@@ -312,17 +313,40 @@ impl ParticleRng {
         let (z0, z1) = buf.split_at_mut(m);
         // For an odd length the last pair's second normal has no place in `z1`.
         let full = z1.len();
-        let it = z0[..full].iter_mut().zip(z1.iter_mut());
+        Self::transform(&a[..full], &b[..full], &mut z0[..full], z1);
+        if full < m {
+            z0[full] = Self::radius(a[full]) * Self::direction(b[full]).0;
+        }
+        self.words = words;
+    }
+
+    /// The normals of the pairs `(a[i], b[i])` into `z0[i]` (`R cos phi`) and `z1[i]`
+    /// (`R sin phi`), for `i` below the shortest length: with AVX2 intrinsics where the
+    /// processor has them (`rng_avx2.rs`, then [`ParticleRng::transform_portable`] for the
+    /// last few pairs), else [`ParticleRng::transform_portable`]. The same bits either way.
+    #[inline(always)]
+    fn transform(a: &[u32], b: &[u32], z0: &mut [f32], z1: &mut [f32]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor supports AVX2 (checked just above).
+            let done = unsafe { super::rng_avx2::transform_avx2(a, b, z0, z1) };
+            let (a, b) = (&a[done..], &b[done..]);
+            Self::transform_portable(a, b, &mut z0[done..], &mut z1[done..]);
+            return;
+        }
+        Self::transform_portable(a, b, z0, z1);
+    }
+
+    /// The portable [`ParticleRng::transform`]: a loop that the compiler vectorises.
+    #[inline(always)]
+    pub(crate) fn transform_portable(a: &[u32], b: &[u32], z0: &mut [f32], z1: &mut [f32]) {
+        let it = z0.iter_mut().zip(z1.iter_mut());
         for ((z0, z1), (&a, &b)) in it.zip(a.iter().zip(b)) {
             let r = Self::radius(a);
             let (c, s) = Self::direction(b);
             *z0 = r * c;
             *z1 = r * s;
         }
-        if full < m {
-            z0[full] = Self::radius(a[full]) * Self::direction(b[full]).0;
-        }
-        self.words = words;
     }
 
     /// A uniform number in `[0, 1)` (52 random bits; lane 0 of the next block).
@@ -377,6 +401,55 @@ mod tests {
 
     /// The single-precision `ln` and `sin`/`cos` against the standard library's
     /// double-precision ones: within a few `f32` ulp (`2^-23 = 1.2e-7`).
+    /// The AVX2 transform (where the processor has it) gives the portable loop's normals
+    /// bit for bit: over random words, the words at the ends of the uniform's range (0, 1,
+    /// the largest) and every combination of the direction's low bits (swap and signs),
+    /// for lengths that leave every remainder of the interleaved registers.
+    #[test]
+    fn avx2_transform_gives_the_same_bits_as_the_portable_one() {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            let mut g = ParticleRng::from_rng(&mut rand_chacha::ChaCha8Rng::seed_from_u64(3));
+            let n = 1 << 14;
+            let mut words = vec![0u32; 2 * n];
+            g.fill_words_generic(&mut words);
+            let (a, b) = words.split_at_mut(n);
+            let specials = [
+                0u32,
+                1,
+                2,
+                3,
+                u32::MAX,
+                u32::MAX - 1,
+                1 << 31,
+                (1 << 31) - 1,
+            ];
+            for (k, &s) in specials.iter().enumerate() {
+                for low in 0..8u32 {
+                    a[8 * k + low as usize] = s;
+                    b[8 * k + low as usize] = (s & !7) | low;
+                    b[100 + 8 * k + low as usize] = s;
+                }
+            }
+            for len in [0usize, 1, 7, 8, 15, 16, 17, 31, 33, 1000, n] {
+                let (mut p0, mut p1) = (vec![0.0f32; len], vec![0.0f32; len]);
+                let (mut q0, mut q1) = (vec![1.0f32; len], vec![1.0f32; len]);
+                ParticleRng::transform_portable(&a[..len], &b[..len], &mut p0, &mut p1);
+                // SAFETY: the processor supports AVX2 (checked above).
+                let done = unsafe {
+                    super::super::rng_avx2::transform_avx2(&a[..len], &b[..len], &mut q0, &mut q1)
+                };
+                assert_eq!(done, len / 16 * 16);
+                let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&p0[..done]), bits(&q0[..done]), "len {len}");
+                assert_eq!(bits(&p1[..done]), bits(&q1[..done]), "len {len}");
+                ParticleRng::transform(&a[..len], &b[..len], &mut q0, &mut q1);
+                assert_eq!(bits(&p0), bits(&q0), "len {len}");
+                assert_eq!(bits(&p1), bits(&q1), "len {len}");
+            }
+        }
+    }
+
     #[test]
     fn ln_and_sin_cos_match_std() {
         let mut worst_ln = 0.0f64;
