@@ -34,12 +34,8 @@ impl ParticleCloud {
         // `j + 1 <= n < 2^32` (the particle count is bounded far below).
         for (j, &w) in (1u32..).zip(&self.w[..n]) {
             cum += w;
-            // ceil(y) for y in [0, n]: the truncation, plus one if it was inexact.
-            let y = (cum * nf - shift).clamp(0.0, nf);
-            let t = y as u32;
-            let e = t + u32::from((t as f64) < y);
             // e <= n always (the `min` only lets the compiler drop the bounds check).
-            marks[(e as usize).min(n)] = j;
+            marks[(end_of(cum, nf, shift) as usize).min(n)] = j;
         }
         self.copy_marked();
         self.w.fill(step);
@@ -87,10 +83,7 @@ impl ParticleCloud {
         let mut cum = 0.0;
         for &w in &self.w[..n] {
             cum += w;
-            let y = (cum * nf - shift).clamp(0.0, nf);
-            let t = y as u32;
-            let e = t + u32::from((t as f64) < y);
-            marks[(e as usize).min(n)] += 1;
+            marks[(end_of(cum, nf, shift) as usize).min(n)] += 1;
         }
         let mut j = 0usize;
         let [sx, sy, svx, svy] = &mut self.scratch;
@@ -107,4 +100,14 @@ impl ParticleCloud {
         self.logw.fill(-nf.ln());
         self.ess = nf;
     }
+}
+
+/// A particle's end `e_j = ceil(clamp(C_j N - u0, 0, N))` in systematic resampling, from its
+/// cumulative weight `cum`, `nf = N` and the shift `u0` ([`ParticleCloud::resample_systematic`]):
+/// the truncation, plus one if it was inexact.
+#[inline(always)]
+fn end_of(cum: f64, nf: f64, shift: f64) -> u32 {
+    let y = (cum * nf - shift).clamp(0.0, nf);
+    let t = y as u32;
+    t + u32::from((t as f64) < y)
 }

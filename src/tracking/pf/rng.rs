@@ -399,8 +399,6 @@ mod tests {
         }
     }
 
-    /// The single-precision `ln` and `sin`/`cos` against the standard library's
-    /// double-precision ones: within a few `f32` ulp (`2^-23 = 1.2e-7`).
     /// The AVX2 transform (where the processor has it) gives the portable loop's normals
     /// bit for bit: over random words, the words at the ends of the uniform's range (0, 1,
     /// the largest) and every combination of the direction's low bits (swap and signs),
@@ -450,6 +448,8 @@ mod tests {
         }
     }
 
+    /// The single-precision `ln` and `sin`/`cos` against the standard library's
+    /// double-precision ones: within a few `f32` ulp (`2^-23 = 1.2e-7`).
     #[test]
     fn ln_and_sin_cos_match_std() {
         let mut worst_ln = 0.0f64;
