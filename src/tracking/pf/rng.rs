@@ -429,7 +429,7 @@ mod tests {
                     b[100 + 8 * k + low as usize] = s;
                 }
             }
-            for len in [0usize, 1, 7, 8, 15, 16, 17, 31, 33, 1000, n] {
+            for len in [0usize, 1, 7, 8, 15, 16, 17, 31, 32, 33, 47, 63, 64, 65, 1000, n] {
                 let (mut p0, mut p1) = (vec![0.0f32; len], vec![0.0f32; len]);
                 let (mut q0, mut q1) = (vec![1.0f32; len], vec![1.0f32; len]);
                 ParticleRng::transform_portable(&a[..len], &b[..len], &mut p0, &mut p1);
@@ -437,7 +437,7 @@ mod tests {
                 let done = unsafe {
                     super::super::rng_avx2::transform_avx2(&a[..len], &b[..len], &mut q0, &mut q1)
                 };
-                assert_eq!(done, len / 16 * 16);
+                assert_eq!(done, len / 32 * 32);
                 let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                 assert_eq!(bits(&p0[..done]), bits(&q0[..done]), "len {len}");
                 assert_eq!(bits(&p1[..done]), bits(&q1[..done]), "len {len}");

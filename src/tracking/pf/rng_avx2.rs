@@ -1,12 +1,12 @@
 //! The Box-Muller transform of [`super::rng::ParticleRng`] (32-bit words to standard normals)
-//! written with AVX2 intrinsics: eight pairs per register, two registers interleaved
+//! written with AVX2 intrinsics: eight pairs per register, four registers interleaved
 //! instruction by instruction.
 //!
 //! The compiler vectorises the portable loop eight lanes wide by itself, but it emits the
 //! transform of one register as one long dependency chain (the logarithm's division, its
 //! polynomial, the square root, then the products), so the processor's schedulers hold the
 //! operations of little more than one register at a time and wait on that chain. Here the
-//! chains of two registers are interleaved, step by step. Every value is the same
+//! chains of four registers are interleaved, step by step. Every value is the same
 //! correctly rounded IEEE single-precision operation on the same operands, lane for lane,
 //! in the same order as [`super::rng::ln_unit_f32`], [`super::rng::sin_cos_octant_f32`]
 //! and the radius and direction of `rng.rs` (no multiply fused with an add, no constant
@@ -16,14 +16,14 @@
 
 use std::arch::x86_64::{
     __m256i, _CMP_GT_OQ, _mm256_add_epi32, _mm256_add_ps, _mm256_and_si256, _mm256_blendv_ps,
-    _mm256_castps_si256, _mm256_castsi256_ps, _mm256_cmp_ps, _mm256_cmpeq_epi32,
+    _mm256_castps_si256, _mm256_castsi256_ps, _mm256_cmp_ps,
     _mm256_cvtepi32_ps, _mm256_div_ps, _mm256_loadu_si256, _mm256_mul_ps, _mm256_or_si256,
-    _mm256_set1_epi32, _mm256_set1_ps, _mm256_setzero_si256, _mm256_slli_epi32, _mm256_sqrt_ps,
+    _mm256_set1_epi32, _mm256_set1_ps, _mm256_slli_epi32, _mm256_sqrt_ps,
     _mm256_srli_epi32, _mm256_storeu_ps, _mm256_sub_epi32, _mm256_sub_ps, _mm256_xor_si256,
 };
 
 /// Registers transformed together (interleaved).
-const WAYS: usize = 2;
+const WAYS: usize = 4;
 
 /// `[f(0), .., f(WAYS - 1)]`.
 #[inline(always)]
@@ -95,14 +95,11 @@ pub(super) unsafe fn transform_avx2(a: &[u32], b: &[u32], z0: &mut [f32], z1: &m
             let r = each(|w| _mm256_sqrt_ps(_mm256_mul_ps(f(-2.0), ln[w])));
             // direction: theta = (pi / 4) f(b), its sine and cosine (sin_cos_octant_f32).
             let t = each(|w| {
-                let fr = _mm256_sub_ps(
-                    _mm256_castsi256_ps(_mm256_or_si256(
-                        i(0x3f80_0000),
-                        _mm256_srli_epi32::<9>(bv[w]),
-                    )),
-                    f(1.0),
-                );
-                _mm256_mul_ps(f(std::f32::consts::FRAC_PI_4), fr)
+                // f(b) = (1 + k 2^-23) - 1 = k 2^-23 exactly (k = b >> 9 < 2^23), and
+                // (pi/4) (k 2^-23) rounds as k ((pi/4) 2^-23) does (a power-of-two scale,
+                // far from the subnormals): one conversion and one product.
+                let k = _mm256_cvtepi32_ps(_mm256_srli_epi32::<9>(bv[w]));
+                _mm256_mul_ps(k, f(std::f32::consts::FRAC_PI_4 / 8_388_608.0))
             });
             let t2 = each(|w| _mm256_mul_ps(t[w], t[w]));
             let sp =
@@ -126,13 +123,8 @@ pub(super) unsafe fn transform_avx2(a: &[u32], b: &[u32], z0: &mut [f32], z1: &m
                 )
             });
             // Bit 0 swaps cosine and sine; bits 1 and 2 flip their signs.
-            let swap = each(|w| {
-                let low = _mm256_and_si256(bv[w], i(1));
-                _mm256_castsi256_ps(_mm256_xor_si256(
-                    _mm256_cmpeq_epi32(low, _mm256_setzero_si256()),
-                    i(-1),
-                ))
-            });
+            // BLENDVPS reads only the sign bit of the mask: bit 0 shifted there.
+            let swap = each(|w| _mm256_castsi256_ps(_mm256_slli_epi32::<31>(bv[w])));
             let c = each(|w| _mm256_blendv_ps(cs[w], sn[w], swap[w]));
             let sv = each(|w| _mm256_blendv_ps(sn[w], cs[w], swap[w]));
             let c = each(|w| {
