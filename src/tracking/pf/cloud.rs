@@ -447,21 +447,23 @@ impl ParticleCloud {
     ) -> Result<GaussianState> {
         self.normalise()?;
         let summary = self.moments("particle filter: weighted moments")?;
-        self.resample_if_due(config, &summary, rng)?;
+        self.resample_if_due(config, &summary, rng, false)?;
         Ok(summary)
     }
 
     /// Step 5: resample and regularise if the ESS is below the threshold (`summary`: the
-    /// weighted moments before resampling).
+    /// weighted moments before resampling; `cums_ready`: see
+    /// [`ParticleCloud::resample_systematic`]).
     #[inline(always)]
     pub(super) fn resample_if_due(
         &mut self,
         config: &PfConfig,
         summary: &GaussianState,
         rng: &mut ParticleRng,
+        cums_ready: bool,
     ) -> Result<()> {
         if self.ess < config.resample_fraction * self.len() as f64 {
-            self.resample_systematic(rng);
+            self.resample_systematic(rng, cums_ready);
             let h = config.bandwidth();
             if h > 0.0 {
                 self.regularise(summary, h, config.shrink)?;

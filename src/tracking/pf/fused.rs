@@ -4,9 +4,13 @@
 //! 1. the residuals `nu^i`, their weighted sum (the innovation's mean), the log-weight
 //!    update, the largest log-weight and the finiteness check;
 //! 2. the weighted squared deviations of the residuals (the innovation's variance, under
-//!    the predicted weights) and the exponentials of the shifted log-weights with their sum;
+//!    the predicted weights) and the exponentials of the shifted log-weights with their sum
+//!    (and the sum of their squares, which predicts whether the step resamples);
 //! 3. the normalisation of the weights and log-weights, the sum of the squared weights (the
-//!    ESS) and the moment sums of the summary ([`super::simd::scale_and_moment_sums`]).
+//!    ESS) and the moment sums of the summary ([`super::simd::scale_and_moment_sums`]), and,
+//!    when the step is predicted to resample, the cumulative sums of the weights that the
+//!    resampling needs (their chain of additions, one particle after the other, then runs
+//!    beside the moment sums instead of alone in the resampling's loop).
 //!
 //! Every sum keeps the lanes and the order of the separate loops of `cloud.rs` (four
 //! interleaved partial sums over the particles in blocks of four, the remainder after
@@ -43,11 +47,14 @@ pub(super) struct Pass1 {
 }
 
 /// The four-lane results of pass 2 over the first `4 floor(n / 4)` particles: the partial
-/// sums of `w (nu - m1)^2` (predicted weights) and of the new weights `exp(logw - max)`.
+/// sums of `w (nu - m1)^2` (predicted weights), of the new weights `exp(logw - max)` and of
+/// their squares (which only predict whether the step resamples: see
+/// [`ParticleCloud::update_bearing`]).
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Pass2 {
     pub(super) m2: [f64; 4],
     pub(super) total: [f64; 4],
+    pub(super) sq: [f64; 4],
 }
 
 /// Pass 1 over the first `n4` particles (`n4` a multiple of four): `res <- nu` (the
@@ -155,6 +162,7 @@ pub(super) fn pass2_portable(
 ) -> Pass2 {
     let mut m2 = [0.0f64; 4];
     let mut total = [0.0f64; 4];
+    let mut sq = [0.0f64; 4];
     let mut t0 = 0;
     while t0 < n4 {
         let t1 = (t0 + TILE).min(n4);
@@ -172,11 +180,12 @@ pub(super) fn pass2_portable(
         for c in w.chunks_exact(4) {
             for q in 0..4 {
                 total[q] += c[q];
+                sq[q] += c[q] * c[q];
             }
         }
         t0 = t1;
     }
-    Pass2 { m2, total }
+    Pass2 { m2, total, sq }
 }
 
 /// `(a0 + a1) + (a2 + a3)`: the lanes of a four-lane partial sum, as `cloud.rs` adds them.
@@ -252,7 +261,7 @@ impl ParticleCloud {
             .map(|(x, y)| y * (x - m1) * (x - m1))
             .sum();
         let p2 = pass2(res, &self.logw, &mut self.w, m1, max, n4);
-        let (m2, total) = (p2.m2, p2.total);
+        let (m2, total, sq2) = (p2.m2, p2.total, p2.sq);
         for i in n4..n {
             self.w[i] = exp_neg(self.logw[i] - max);
         }
@@ -279,11 +288,29 @@ impl ParticleCloud {
         let inv = 1.0 / total;
         let shift = max + total.ln();
 
-        // Pass 3: normalise, the sum of squared weights and the moment sums.
+        // Whether this step will resample, predicted from the weights before their
+        // normalisation: ESS = total^2 / sum e^2 up to rounding (the exact test below uses
+        // the normalised weights). If so, pass 3 also stores the cumulative sums of the
+        // normalised weights that the resampling needs (into the residuals' buffer, free
+        // by then), where their chain of additions costs little beside the moment sums;
+        // whatever the prediction, the resampling then finds or makes the same sums.
+        let sq2 = lanes(sq2) + self.w[n4..].iter().map(|e| e * e).sum::<f64>();
+        let threshold = config.resample_fraction * n as f64;
+        let cums_ready = total * total < threshold * (1.0 + 1e-6) * sq2;
+        let cums = cums_ready.then_some(&mut self.scratch[0][..]);
+
+        // Pass 3: normalise, the sum of squared weights and the moment sums (and the
+        // cumulative sums).
         let o = [self.x[0], self.y[0], self.vx[0], self.vy[0]];
         let cols = [&self.x[..], &self.y[..], &self.vx[..], &self.vy[..]];
-        let (acc, sq) =
-            super::simd::scale_and_moment_sums(cols, &mut self.w, &mut self.logw, inv, shift, o);
+        let (acc, sq) = super::simd::scale_and_moment_sums(
+            cols,
+            &mut self.w,
+            &mut self.logw,
+            (inv, shift),
+            o,
+            cums,
+        );
         let sq = lanes(sq)
             + self.w[n4..]
                 .iter()
@@ -292,7 +319,7 @@ impl ParticleCloud {
                 .sum::<f64>();
         self.ess = 1.0 / sq;
         let summary = Self::moments_from_sums(&acc, o, "particle filter: weighted moments")?;
-        self.resample_if_due(config, &summary, rng)?;
+        self.resample_if_due(config, &summary, rng, cums_ready)?;
         Ok((innovation, summary))
     }
 }

@@ -52,28 +52,54 @@ pub(crate) fn moment_sums(cols: [&[f64]; 4], w: &[f64], o: [f64; 4]) -> [[f64; 4
 
 /// The normalisation of the weights fused with the moment sums (the third pass of
 /// [`ParticleCloud::update_bearing`]): for every particle `w <- w inv`, `logw <- logw -
-/// shift`, then the terms of [`moment_sums`] with the new weight. Returns the moment sums
-/// (all particles) and the four-lane partial sums of `w^2` over the first `4 floor(n / 4)`
-/// particles (the caller adds the remainder's, as `dot` in `cloud.rs` does). The same bits
-/// as the separate loops, with or without AVX2.
+/// shift`, then the terms of [`moment_sums`] with the new weight, and, when `cums` is given,
+/// the cumulative sums of the new weights into it (`cums[i] = w_0 + .. + w_i`, added in
+/// that order, as systematic resampling adds them). Returns the moment sums (all particles)
+/// and the four-lane partial sums of `w^2` over the first `4 floor(n / 4)` particles (the
+/// caller adds the remainder's, as `dot` in `cloud.rs` does). The same bits as the separate
+/// loops, with or without AVX2.
 pub(crate) fn scale_and_moment_sums(
     cols: [&[f64]; 4],
     w: &mut [f64],
     logw: &mut [f64],
-    inv: f64,
-    shift: f64,
+    (inv, shift): (f64, f64),
     o: [f64; 4],
+    mut cums: Option<&mut [f64]>,
 ) -> ([[f64; 4]; 14], [f64; 4]) {
     let n = w.len();
     assert!(cols.iter().all(|c| c.len() == n) && logw.len() == n);
+    assert!(cums.as_ref().is_none_or(|c| c.len() == n));
     let n4 = n / 4 * 4;
     let mut acc = [[0.0f64; 4]; 14];
     let mut sq = [0.0f64; 4];
+    let mut cum = 0.0;
     #[cfg(target_arch = "x86_64")]
     let done = if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the processor supports AVX2 (checked just above); the columns, `w` and
-        // `logw` have `n >= n4` elements (asserted above).
-        unsafe { scale_and_moment_sums_avx2(cols, w, logw, inv, shift, o, n4, &mut acc, &mut sq) };
+        let sums = (&mut acc, &mut sq);
+        // SAFETY: the processor supports AVX2 (checked just above); the columns, `w`,
+        // `logw` and the cumulative sums have `n >= n4` elements (asserted above).
+        cum = unsafe {
+            match cums.as_mut() {
+                Some(c) => scale_and_moment_sums_avx2::<true>(
+                    cols,
+                    (w, logw),
+                    (inv, shift),
+                    o,
+                    n4,
+                    sums,
+                    c.as_mut_ptr(),
+                ),
+                None => scale_and_moment_sums_avx2::<false>(
+                    cols,
+                    (w, logw),
+                    (inv, shift),
+                    o,
+                    n4,
+                    sums,
+                    std::ptr::null_mut(),
+                ),
+            }
+        };
         n4
     } else {
         0
@@ -83,6 +109,10 @@ pub(crate) fn scale_and_moment_sums(
     for i in done..n {
         w[i] *= inv;
         logw[i] -= shift;
+        if let Some(c) = cums.as_mut() {
+            cum += w[i];
+            c[i] = cum;
+        }
         if i < n4 {
             sq[i % 4] += w[i] * w[i];
         }
@@ -98,28 +128,29 @@ pub(crate) fn scale_and_moment_sums(
 }
 
 /// The first `n4` particles of [`scale_and_moment_sums`] with AVX2 (as
-/// [`moment_sums_avx2`], one register per row).
+/// [`moment_sums_avx2`], one register per row), and with `CUM` the cumulative sums of the
+/// new weights into `cums` (one by one, the same additions in the same order); returns the
+/// last of them (zero without `CUM`).
 ///
 /// # Safety
-/// The processor must support AVX2, and every column, `w` and `logw` must have at least
-/// `n4` elements, `n4` a multiple of 4.
+/// The processor must support AVX2, and every column, `w` and `logw` (and with `CUM`,
+/// `cums`) must have at least `n4` elements, `n4` a multiple of 4.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn scale_and_moment_sums_avx2(
+unsafe fn scale_and_moment_sums_avx2<const CUM: bool>(
     cols: [&[f64]; 4],
-    w: &mut [f64],
-    logw: &mut [f64],
-    inv: f64,
-    shift: f64,
+    (w, logw): (&mut [f64], &mut [f64]),
+    (inv, shift): (f64, f64),
     o: [f64; 4],
     n4: usize,
-    out: &mut [[f64; 4]; 14],
-    sq: &mut [f64; 4],
-) {
+    (out, sq): (&mut [[f64; 4]; 14], &mut [f64; 4]),
+    cums: *mut f64,
+) -> f64 {
     use std::arch::x86_64::{
-        __m256d, _mm256_add_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_setzero_pd,
-        _mm256_storeu_pd, _mm256_sub_pd,
+        __m256d, _mm_add_sd, _mm_cvtsd_f64, _mm_setzero_pd, _mm_unpackhi_pd, _mm_unpacklo_pd,
+        _mm256_add_pd, _mm256_castpd256_pd128, _mm256_extractf128_pd, _mm256_loadu_pd,
+        _mm256_mul_pd, _mm256_set_m128d, _mm256_set1_pd, _mm256_setzero_pd, _mm256_storeu_pd,
+        _mm256_sub_pd,
     };
     // SAFETY (the whole body): AVX2 is available (the caller's promise), and every load and
     // store touches four elements at `j < n4 <= len`.
@@ -128,10 +159,21 @@ unsafe fn scale_and_moment_sums_avx2(
         let (invv, shiftv) = (_mm256_set1_pd(inv), _mm256_set1_pd(shift));
         let mut acc = [_mm256_setzero_pd(); 14];
         let mut sqv = _mm256_setzero_pd();
+        let mut cum = _mm_setzero_pd();
         let mut j = 0;
         while j < n4 {
             let wv = _mm256_mul_pd(_mm256_loadu_pd(w.as_ptr().add(j)), invv);
             _mm256_storeu_pd(w.as_mut_ptr().add(j), wv);
+            if CUM {
+                // `cum += w` particle by particle.
+                let (lo, hi) = (_mm256_castpd256_pd128(wv), _mm256_extractf128_pd::<1>(wv));
+                let c0 = _mm_add_sd(cum, lo);
+                let c1 = _mm_add_sd(c0, _mm_unpackhi_pd(lo, lo));
+                let c2 = _mm_add_sd(c1, hi);
+                cum = _mm_add_sd(c2, _mm_unpackhi_pd(hi, hi));
+                let cv = _mm256_set_m128d(_mm_unpacklo_pd(c2, cum), _mm_unpacklo_pd(c0, c1));
+                _mm256_storeu_pd(cums.add(j), cv);
+            }
             let lv = _mm256_sub_pd(_mm256_loadu_pd(logw.as_ptr().add(j)), shiftv);
             _mm256_storeu_pd(logw.as_mut_ptr().add(j), lv);
             sqv = _mm256_add_pd(sqv, _mm256_mul_pd(wv, wv));
@@ -155,6 +197,7 @@ unsafe fn scale_and_moment_sums_avx2(
             _mm256_storeu_pd(row.as_mut_ptr(), v);
         }
         _mm256_storeu_pd(sq.as_mut_ptr(), sqv);
+        _mm_cvtsd_f64(cum)
     }
 }
 

@@ -197,7 +197,7 @@ fn systematic_resampling_preserves_the_mean_in_expectation() {
     for r in 0..reps {
         let mut c = base.clone();
         let mut rng = ParticleRng::from_rng(&mut ChaCha8Rng::seed_from_u64(1000 + r as u64));
-        c.resample_systematic(&mut rng);
+        c.resample_systematic(&mut rng, false);
         // Copy counts: floor or ceil of N w.
         for j in 0..n {
             let copies = c.x.iter().filter(|&&x| x == base.x[j]).count() as f64;
@@ -425,7 +425,7 @@ fn avx2_passes_give_the_same_bits_as_the_portable_ones() {
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     // Also fewer particles than the interleaved blocks take at once, and counts that leave
     // one to three single blocks after them.
-    for n4 in [4, 8, 12, 20, 1012, 1016, 1020] {
+    for n4 in [4, 8, 12, 16, 20, 32, 1012, 1016, 1020] {
         let (mut la, mut lb) = (logw.clone(), logw.clone());
         let (mut ra, mut rb) = (vec![0.0; n], vec![0.0; n]);
         let a = pass1((&x, &y, &w), &mut la, &mut ra, (sx, sy), (ux, uy), k, n4);
@@ -455,6 +455,85 @@ fn avx2_passes_give_the_same_bits_as_the_portable_ones() {
         assert_eq!(bits(&wa), bits(&wb));
         assert_eq!(bits(&a.m2), bits(&b.m2));
         assert_eq!(bits(&a.total), bits(&b.total));
+        assert_eq!(bits(&a.sq), bits(&b.sq));
+    }
+}
+
+/// The AVX2 passes against the portable ones on the inputs where their selects are written
+/// differently (bitwise forms, MAXPD/MINPD for the clamp): offsets that are NaN, infinite,
+/// signed zeros, on the diagonal `|dy| = |dx|` and on the `tan(pi/12)` boundary, and
+/// log-weights that are NaN, infinite, above zero, at and beyond the clamp at -700 (the
+/// same bits, every NaN counted as one value).
+#[test]
+fn avx2_passes_give_the_same_bits_on_non_finite_and_edge_inputs() {
+    use super::fused::{pass1, pass1_portable, pass2, pass2_portable};
+    let t = 0.267_949_192_431_122_7;
+    let specials = [
+        0.0,
+        -0.0,
+        1.0,
+        -1.0,
+        t,
+        -t,
+        1e-300,
+        -1e300,
+        f64::NAN,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::MIN_POSITIVE,
+    ];
+    let m = specials.len();
+    let n = m * m + 4 * 7;
+    let mut x = vec![0.0; n];
+    let mut y = vec![0.0; n];
+    for i in 0..m * m {
+        (x[i], y[i]) = (specials[i % m], specials[i / m]);
+    }
+    for i in m * m..n {
+        (x[i], y[i]) = ((i as f64 * 0.7).sin(), (i as f64 * 1.9).cos());
+    }
+    let w: Vec<f64> = (0..n).map(|i| (1 + i % 3) as f64 / n as f64).collect();
+    let lspecial = [
+        f64::NAN,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        5.0,
+        0.0,
+        -0.0,
+        -700.0,
+        -700.5,
+        -1e308,
+        -3.3,
+    ];
+    let logw: Vec<f64> = (0..n).map(|i| lspecial[i % lspecial.len()]).collect();
+    // Every NaN as one value: which operand's NaN an operation passes on is not fixed
+    // (the compiler may swap a sum's operands), and the filter stops at any NaN anyway.
+    let bits = |v: &[f64]| {
+        v.iter()
+            .map(|x| if x.is_nan() { f64::NAN.to_bits() } else { x.to_bits() })
+            .collect::<Vec<_>>()
+    };
+    let (uy, ux) = 0.5f64.sin_cos();
+    let n4 = n / 4 * 4;
+    for (s, u) in [((0.0, 0.0), (1.0, 0.0)), ((0.0, 0.0), (ux, uy)), ((0.5, -0.25), (ux, -uy))] {
+        let (mut la, mut lb) = (logw.clone(), logw.clone());
+        let (mut ra, mut rb) = (vec![0.0; n], vec![0.0; n]);
+        let a = pass1((&x, &y, &w), &mut la, &mut ra, s, u, -2.0, n4);
+        let b = pass1_portable((&x, &y, &w), &mut lb, &mut rb, s, u, -2.0, n4);
+        assert_eq!(bits(&ra), bits(&rb));
+        assert_eq!(bits(&la), bits(&lb));
+        assert_eq!(bits(&a.m1), bits(&b.m1));
+        assert_eq!(bits(&a.mx), bits(&b.mx));
+        assert_eq!(bits(&a.fin), bits(&b.fin));
+        for max in [0.0, -1.0, 2.0] {
+            let (mut wa, mut wb) = (w.clone(), w.clone());
+            let a = pass2(&ra, &logw, &mut wa, 1e-3, max, n4);
+            let b = pass2_portable(&ra, &logw, &mut wb, 1e-3, max, n4);
+            assert_eq!(bits(&wa), bits(&wb));
+            assert_eq!(bits(&a.m2), bits(&b.m2));
+            assert_eq!(bits(&a.total), bits(&b.total));
+            assert_eq!(bits(&a.sq), bits(&b.sq));
+        }
     }
 }
 
@@ -497,7 +576,7 @@ fn resampling_by_stores_gives_the_same_particles_as_by_counts() {
                 let (mut a, mut b) = (c.clone(), c.clone());
                 let mut ra = ParticleRng::from_rng(&mut ChaCha8Rng::seed_from_u64(100 + seed));
                 let mut rb = ra.clone();
-                a.resample_systematic(&mut ra);
+                a.resample_systematic(&mut ra, false);
                 b.resample_systematic_by_counts(&mut rb);
                 for (p, q) in [(&a.x, &b.x), (&a.y, &b.y), (&a.vx, &b.vx), (&a.vy, &b.vy)] {
                     assert_eq!(bits(p), bits(q), "n {n}, shape {s}, seed {seed}");
