@@ -70,15 +70,22 @@ fn atan2_w<const W: usize>(y: V<W>, x: V<W>) -> V<W> {
     let den: V<W> = each(|w| _mm256_blendv_pd(ax[w], ay[w], swap[w]));
     let big: V<W> =
         each(|w| _mm256_cmp_pd::<_CMP_GT_OQ>(num[w], _mm256_mul_pd(s(TAN_PI_12), den[w])));
-    let kc: V<W> =
-        each(|w| _mm256_or_pd(_mm256_and_pd(big[w], s(SQRT3)), _mm256_andnot_pd(big[w], s(1.0))));
+    let kc: V<W> = each(|w| {
+        _mm256_or_pd(
+            _mm256_and_pd(big[w], s(SQRT3)),
+            _mm256_andnot_pd(big[w], s(1.0)),
+        )
+    });
     let un: V<W> =
         each(|w| _mm256_sub_pd(_mm256_mul_pd(num[w], kc[w]), _mm256_and_pd(big[w], den[w])));
     let ud: V<W> =
         each(|w| _mm256_add_pd(_mm256_and_pd(big[w], num[w]), _mm256_mul_pd(den[w], kc[w])));
     // `if ud > 0 { un / ud } else { 0 }`: the mask's zero is +0.
     let u: V<W> = each(|w| {
-        _mm256_and_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(ud[w], zero), _mm256_div_pd(un[w], ud[w]))
+        _mm256_and_pd(
+            _mm256_cmp_pd::<_CMP_GT_OQ>(ud[w], zero),
+            _mm256_div_pd(un[w], ud[w]),
+        )
     });
     let u2: V<W> = each(|w| _mm256_mul_pd(u[w], u[w]));
     let x2: V<W> = each(|w| _mm256_mul_pd(u2[w], u2[w]));
@@ -94,8 +101,12 @@ fn atan2_w<const W: usize>(y: V<W>, x: V<W>) -> V<W> {
             _mm256_mul_pd(_mm256_add_pd(r2[w], _mm256_mul_pd(s(c(12)), x4[w])), x8[w]),
         )
     });
-    let a: V<W> =
-        each(|w| _mm256_add_pd(_mm256_and_pd(big[w], s(FRAC_PI_6)), _mm256_mul_pd(u[w], p[w])));
+    let a: V<W> = each(|w| {
+        _mm256_add_pd(
+            _mm256_and_pd(big[w], s(FRAC_PI_6)),
+            _mm256_mul_pd(u[w], p[w]),
+        )
+    });
     let a: V<W> = each(|w| _mm256_blendv_pd(a[w], _mm256_sub_pd(s(FRAC_PI_2), a[w]), swap[w]));
     let a: V<W> = each(|w| {
         let neg = _mm256_cmp_pd::<_CMP_LT_OQ>(x[w], zero);

@@ -189,7 +189,11 @@ unsafe fn mark_ends_avx2(cums: &[f64], shift: f64, marks: &mut [u32]) -> usize {
     let n = cums.len();
     let n4 = n / 4 * 4;
     let nf = n as f64;
-    let (nfv, u0v, one) = (_mm256_set1_pd(nf), _mm256_set1_pd(shift), _mm256_set1_pd(1.0));
+    let (nfv, u0v, one) = (
+        _mm256_set1_pd(nf),
+        _mm256_set1_pd(shift),
+        _mm256_set1_pd(1.0),
+    );
     let nv = _mm_set1_epi32(n as i32);
     let p = marks.as_mut_ptr();
     let mut j = 0;
@@ -197,7 +201,10 @@ unsafe fn mark_ends_avx2(cums: &[f64], shift: f64, marks: &mut [u32]) -> usize {
         // SAFETY: four loads at `j < n4 <= n`; every store is at an index `<= n` (the
         // `min` with `n`), and `marks` has `n + 1` entries (the caller's promise).
         unsafe {
-            let y = _mm256_sub_pd(_mm256_mul_pd(_mm256_loadu_pd(cums.as_ptr().add(j)), nfv), u0v);
+            let y = _mm256_sub_pd(
+                _mm256_mul_pd(_mm256_loadu_pd(cums.as_ptr().add(j)), nfv),
+                u0v,
+            );
             let y = _mm256_min_pd(nfv, _mm256_max_pd(_mm256_setzero_pd(), y));
             let y = _mm256_and_pd(_mm256_cmp_pd::<_CMP_ORD_Q>(y, y), y);
             let t = _mm256_cvtepi32_pd(_mm256_cvttpd_epi32(y));
@@ -230,9 +237,9 @@ unsafe fn copy_marked_avx2(
     mut dst: [&mut [f64]; 4],
 ) -> (usize, usize) {
     use std::arch::x86_64::{
-        __m128i, _mm_cvtsi128_si32, _mm_extract_epi32, _mm_load_sd, _mm_loadh_pd,
-        _mm_loadu_si128, _mm_max_epu32, _mm_min_epu32, _mm_set1_epi32, _mm_setzero_si128,
-        _mm_shuffle_epi32, _mm_slli_si128, _mm256_set_m128d, _mm256_storeu_pd,
+        __m128i, _mm_cvtsi128_si32, _mm_extract_epi32, _mm_load_sd, _mm_loadh_pd, _mm_loadu_si128,
+        _mm_max_epu32, _mm_min_epu32, _mm_set1_epi32, _mm_setzero_si128, _mm_shuffle_epi32,
+        _mm_slli_si128, _mm256_set_m128d, _mm256_storeu_pd,
     };
     let n = marks.len();
     let n4 = n / 4 * 4;

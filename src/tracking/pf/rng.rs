@@ -429,7 +429,9 @@ mod tests {
                     b[100 + 8 * k + low as usize] = s;
                 }
             }
-            for len in [0usize, 1, 7, 8, 15, 16, 17, 31, 32, 33, 47, 63, 64, 65, 1000, n] {
+            for len in [
+                0usize, 1, 7, 8, 15, 16, 17, 31, 32, 33, 47, 63, 64, 65, 1000, n,
+            ] {
                 let (mut p0, mut p1) = (vec![0.0f32; len], vec![0.0f32; len]);
                 let (mut q0, mut q1) = (vec![1.0f32; len], vec![1.0f32; len]);
                 ParticleRng::transform_portable(&a[..len], &b[..len], &mut p0, &mut p1);

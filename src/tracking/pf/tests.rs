@@ -510,12 +510,22 @@ fn avx2_passes_give_the_same_bits_on_non_finite_and_edge_inputs() {
     // (the compiler may swap a sum's operands), and the filter stops at any NaN anyway.
     let bits = |v: &[f64]| {
         v.iter()
-            .map(|x| if x.is_nan() { f64::NAN.to_bits() } else { x.to_bits() })
+            .map(|x| {
+                if x.is_nan() {
+                    f64::NAN.to_bits()
+                } else {
+                    x.to_bits()
+                }
+            })
             .collect::<Vec<_>>()
     };
     let (uy, ux) = 0.5f64.sin_cos();
     let n4 = n / 4 * 4;
-    for (s, u) in [((0.0, 0.0), (1.0, 0.0)), ((0.0, 0.0), (ux, uy)), ((0.5, -0.25), (ux, -uy))] {
+    for (s, u) in [
+        ((0.0, 0.0), (1.0, 0.0)),
+        ((0.0, 0.0), (ux, uy)),
+        ((0.5, -0.25), (ux, -uy)),
+    ] {
         let (mut la, mut lb) = (logw.clone(), logw.clone());
         let (mut ra, mut rb) = (vec![0.0; n], vec![0.0; n]);
         let a = pass1((&x, &y, &w), &mut la, &mut ra, s, u, -2.0, n4);

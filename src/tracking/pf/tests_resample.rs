@@ -66,7 +66,11 @@ fn resampling_from_stored_sums_gives_the_same_particles() {
         let mut rng = ParticleRng::from_rng(&mut ChaCha8Rng::seed_from_u64(n as u64));
         let mut base = ParticleCloud::from_gaussian(&state, n, &mut rng).unwrap();
         for (i, l) in base.logw.iter_mut().enumerate() {
-            *l = if i % 11 == 0 { -((i as f64 * 0.3).sin() * 4.0).powi(2) } else { -900.0 };
+            *l = if i % 11 == 0 {
+                -((i as f64 * 0.3).sin() * 4.0).powi(2)
+            } else {
+                -900.0
+            };
         }
         base.normalise().unwrap();
         for seed in 0..4u64 {
@@ -93,8 +97,11 @@ fn pass3_stores_the_cumulative_sums_of_the_normalised_weights() {
     use super::simd::scale_and_moment_sums;
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     for n in [4usize, 7, 1024, 1027] {
-        let cols: [Vec<f64>; 4] =
-            std::array::from_fn(|k| (0..n).map(|i| (i as f64 * (0.3 + k as f64)).cos()).collect());
+        let cols: [Vec<f64>; 4] = std::array::from_fn(|k| {
+            (0..n)
+                .map(|i| (i as f64 * (0.3 + k as f64)).cos())
+                .collect()
+        });
         let w0: Vec<f64> = (0..n).map(|i| 1.0 + (i as f64 * 0.7).sin()).collect();
         let l0: Vec<f64> = (0..n).map(|i| -(i as f64) * 0.01).collect();
         let c = [&cols[0][..], &cols[1][..], &cols[2][..], &cols[3][..]];
