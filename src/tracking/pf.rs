@@ -144,7 +144,7 @@ impl PfConfig {
 /// whichever other trackers run. The normals are drawn sixteen at a time by a branch-free
 /// Box-Muller transform in single precision (each normal within `1e-6 (1 + |z|)` of the
 /// exact transform of its uniforms, `|z| <= 6.66`), eight lanes wide (AVX2 intrinsics,
-/// four registers interleaved, where the processor has them: `src/tracking/pf/rng_avx2.rs`;
+/// eight registers interleaved, where the processor has them: `src/tracking/pf/rng_avx2.rs`;
 /// else a loop the compiler vectorises; the same bits); the generator and the transform
 /// are described in
 /// `src/tracking/pf/rng.rs`. Single precision is ample there: the normals only scale the

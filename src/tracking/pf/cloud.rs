@@ -231,12 +231,15 @@ impl ParticleCloud {
             .zip(e0.iter().zip(e1).zip(e2.iter().zip(&e3[..n])));
         for (((x, y), (vx, vy)), ((&a, &b), (&c, &d))) in it {
             let (a, b, c, d) = (f64::from(a), f64::from(b), f64::from(c), f64::from(d));
+            // The positions in registers between the two moves (stored once; the same
+            // operations in the same order).
+            let (mut px, mut py) = (*x, *y);
             if let Some(dt) = dt {
-                *x += dt * *vx;
-                *y += dt * *vy;
+                px += dt * *vx;
+                py += dt * *vy;
             }
-            *x += l00 * a;
-            *y += l10 * a + l11 * b;
+            *x = px + l00 * a;
+            *y = py + (l10 * a + l11 * b);
             *vx += l20 * a + l21 * b + l22 * c;
             *vy += l30 * a + l31 * b + l32 * c + l33 * d;
         }

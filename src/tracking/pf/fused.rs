@@ -37,8 +37,9 @@ const TILE: usize = 512;
 
 /// The four-lane results of pass 1 over the first `4 floor(n / 4)` particles: the
 /// partial sums of `w nu` (the innovation's mean), the running maxima of the updated
-/// log-weights and the partial sums of `logw 0` (zero exactly when every log-weight is
-/// finite).
+/// log-weights and the partial sums of `logw - logw` (zero exactly when every log-weight is
+/// finite: `+0` for a finite one, NaN for an infinite one or a NaN; a subtraction rather than
+/// the product `logw 0`, which competes with the other products for the multipliers).
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Pass1 {
     pub(super) m1: [f64; 4],
@@ -142,7 +143,7 @@ pub(super) fn pass1_portable(
         for c in logw.chunks_exact(4) {
             for q in 0..4 {
                 mx[q] = if c[q] > mx[q] { c[q] } else { mx[q] };
-                fin[q] += c[q] * 0.0;
+                fin[q] += c[q] - c[q];
             }
         }
         t0 = t1;
@@ -241,7 +242,7 @@ impl ParticleCloud {
             let r = atan2_lane(dx * uy - dy * ux, dx * ux + dy * uy);
             self.scratch[0][i] = r;
             self.logw[i] += k * r * r;
-            fin_tail += self.logw[i] * 0.0;
+            fin_tail += self.logw[i] - self.logw[i];
         }
         let res = &self.scratch[0];
         let m1 = lanes(m1)

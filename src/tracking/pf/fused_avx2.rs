@@ -213,7 +213,6 @@ pub(super) unsafe fn pass1_avx2(
                 each(|v| _mm256_sub_pd(_mm256_mul_pd(dx[v], uyv), _mm256_mul_pd(dy[v], uxv))),
                 each(|v| _mm256_add_pd(_mm256_mul_pd(dx[v], uxv), _mm256_mul_pd(dy[v], uyv))),
             );
-            let zero = _mm256_setzero_pd();
             for (v, &r) in r.iter().enumerate() {
                 let i = j + 4 * v;
                 _mm256_storeu_pd(res.as_mut_ptr().add(i), r);
@@ -227,7 +226,7 @@ pub(super) unsafe fn pass1_avx2(
                 // `if l > mx { l } else { mx }`: MAXPD returns its first operand where it
                 // is greater, the second otherwise (also for equal values and NaNs).
                 acc.mx = _mm256_max_pd(l, acc.mx);
-                acc.fin = _mm256_add_pd(acc.fin, _mm256_mul_pd(l, zero));
+                acc.fin = _mm256_add_pd(acc.fin, _mm256_sub_pd(l, l));
             }
         }
     }

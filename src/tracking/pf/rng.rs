@@ -430,7 +430,7 @@ mod tests {
                 }
             }
             for len in [
-                0usize, 1, 7, 8, 15, 16, 17, 31, 32, 33, 47, 63, 64, 65, 1000, n,
+                0usize, 1, 7, 8, 15, 16, 17, 31, 32, 33, 63, 64, 65, 127, 128, 129, 1000, n,
             ] {
                 let (mut p0, mut p1) = (vec![0.0f32; len], vec![0.0f32; len]);
                 let (mut q0, mut q1) = (vec![1.0f32; len], vec![1.0f32; len]);
@@ -439,7 +439,7 @@ mod tests {
                 let done = unsafe {
                     super::super::rng_avx2::transform_avx2(&a[..len], &b[..len], &mut q0, &mut q1)
                 };
-                assert_eq!(done, len / 32 * 32);
+                assert_eq!(done, len / 64 * 64);
                 let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                 assert_eq!(bits(&p0[..done]), bits(&q0[..done]), "len {len}");
                 assert_eq!(bits(&p1[..done]), bits(&q1[..done]), "len {len}");

@@ -1,12 +1,12 @@
 //! The Box-Muller transform of [`super::rng::ParticleRng`] (32-bit words to standard normals)
-//! written with AVX2 intrinsics: eight pairs per register, four registers interleaved
+//! written with AVX2 intrinsics: eight pairs per register, eight registers interleaved
 //! instruction by instruction.
 //!
 //! The compiler vectorises the portable loop eight lanes wide by itself, but it emits the
 //! transform of one register as one long dependency chain (the logarithm's division, its
 //! polynomial, the square root, then the products), so the processor's schedulers hold the
 //! operations of little more than one register at a time and wait on that chain. Here the
-//! chains of four registers are interleaved, step by step. Every value is the same
+//! chains of eight registers are interleaved, step by step. Every value is the same
 //! correctly rounded IEEE single-precision operation on the same operands, lane for lane,
 //! in the same order as [`super::rng::ln_unit_f32`], [`super::rng::sin_cos_octant_f32`]
 //! and the radius and direction of `rng.rs` (no multiply fused with an add, no constant
@@ -23,7 +23,7 @@ use std::arch::x86_64::{
 };
 
 /// Registers transformed together (interleaved).
-const WAYS: usize = 4;
+const WAYS: usize = 8;
 
 /// `[f(0), .., f(WAYS - 1)]`.
 #[inline(always)]
