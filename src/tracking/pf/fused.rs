@@ -143,7 +143,7 @@ pub(super) fn pass1_portable(
         for c in logw.chunks_exact(4) {
             for q in 0..4 {
                 mx[q] = if c[q] > mx[q] { c[q] } else { mx[q] };
-                fin[q] += c[q] - c[q];
+                fin[q] += zero_if_finite(c[q]);
             }
         }
         t0 = t1;
@@ -187,6 +187,14 @@ pub(super) fn pass2_portable(
         t0 = t1;
     }
     Pass2 { m2, total, sq }
+}
+
+/// `x - x`: `+0` for a finite `x`, NaN for an infinite one or a NaN (the terms of pass 1's
+/// finiteness sums, [`Pass1`]).
+#[inline(always)]
+#[allow(clippy::eq_op)]
+fn zero_if_finite(x: f64) -> f64 {
+    x - x
 }
 
 /// `(a0 + a1) + (a2 + a3)`: the lanes of a four-lane partial sum, as `cloud.rs` adds them.
@@ -242,7 +250,7 @@ impl ParticleCloud {
             let r = atan2_lane(dx * uy - dy * ux, dx * ux + dy * uy);
             self.scratch[0][i] = r;
             self.logw[i] += k * r * r;
-            fin_tail += self.logw[i] - self.logw[i];
+            fin_tail += zero_if_finite(self.logw[i]);
         }
         let res = &self.scratch[0];
         let m1 = lanes(m1)
