@@ -5,6 +5,9 @@
 
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_6, PI};
 
+mod batch;
+pub use batch::{atan2_many, atan2_many_portable};
+
 /// `(sin x, cos x)` for the hot loop: reduction by multiples of pi/2 with a two-part
 /// Cody-Waite split of pi/2, then Taylor polynomials on [-pi/4, pi/4] (through x^15 for sin,
 /// x^16 for cos; the first omitted terms are below 5e-17 there). Agrees with the standard

@@ -278,6 +278,7 @@ impl GsCkfRun<'_> {
 
 mod components;
 pub mod cones;
+mod points;
 mod split;
 use components::{StepParts, step_components_into};
 pub use cones::run_gsckf_cones;

@@ -232,9 +232,10 @@ impl SigmaPointKf {
         Ok(pts)
     }
 
-    /// Writes the sigma points of `state` into `pts` (no copy of the set on return).
+    /// Writes the sigma points of `state` (see [`SigmaPointKf::sigma_points`]) into `pts`
+    /// (no copy of the set on return); `context` names the caller in an error.
     #[inline]
-    fn points_into(
+    pub(crate) fn points_into(
         &self,
         state: &GaussianState,
         context: &str,

@@ -10,16 +10,21 @@ use super::super::filter::{Filter, Innovation};
 use super::super::mixture;
 use super::super::models::MeasurementModel;
 use super::super::ncv::NearlyConstantVelocity;
+use super::super::sigma::SIGMA_POINTS;
 use super::super::state::{
     GaussianState, STATE_DIM, StateMatrix, StateVector, check_spd, cholesky, symmetrise,
 };
 use super::GsCkf;
+use super::points::BatchPredict;
 use super::split::{self, nonlinearity_with_points, split_three_with};
 use crate::units;
 
 /// The cubature Kalman filter's update (as [`SigmaPointKf::cubature`] computes it) of the
 /// Gaussian `state` whose points are `state.mean +/- L e_i` for the given factor
-/// `L = chol(n P)` (so that sub-components sharing a covariance share the factor). The
+/// `L = chol(n P)` (so that sub-components sharing a covariance share the factor), into
+/// `out` (its contents unspecified on `Err`), given
+/// the measurement's predictions `zk` at the mean, then at the points `+ L e_i`
+/// (`i = 1..n`), then `- L e_i` ([`split_points`] draws them). The
 /// posterior's definiteness is not checked here: a split component's posteriors are merged,
 /// and the merge checks its result.
 ///
@@ -29,19 +34,15 @@ use crate::units;
 fn cubature_update<M: MeasurementModel<1>>(
     state: &GaussianState,
     l: &StateMatrix,
+    zk: &[f64; SIGMA_POINTS],
     z: f64,
     model: &M,
-) -> Result<(GaussianState, Innovation<1>)> {
+    out: &mut GaussianState,
+) -> Result<Innovation<1>> {
     let x = &state.mean;
-    let z0 = model.predict(x)[0];
-    let mut zs = [0.0; 2 * STATE_DIM];
+    let (z0, zs) = (zk[0], &zk[1..]);
     let mut mean_off = 0.0;
-    for i in 0..STATE_DIM {
-        let col: StateVector = l.column(i).into_owned();
-        zs[i] = model.predict(&(x + col))[0];
-        zs[STATE_DIM + i] = model.predict(&(x - col))[0];
-    }
-    for z in &zs {
+    for z in zs {
         mean_off += units::wrap_pi(z - z0);
     }
     let w = 1.0 / (2 * STATE_DIM) as f64;
@@ -63,16 +64,30 @@ fn cubature_update<M: MeasurementModel<1>>(
     let nu = units::wrap_pi(z - z_bar);
     let mean = x + k * nu;
     let cov = symmetrise(&(state.cov - k * pxz.transpose()));
-    let out = GaussianState { mean, cov };
+    *out = GaussianState { mean, cov };
     out.check_finite("GS-CKF update")?;
-    Ok((
-        out,
-        Innovation {
-            value: nalgebra::Vector1::new(nu),
-            cov: nalgebra::Matrix1::new(s),
-            nis: nu * nu / s,
-        },
-    ))
+    Ok(Innovation {
+        value: nalgebra::Vector1::new(nu),
+        cov: nalgebra::Matrix1::new(s),
+        nis: nu * nu / s,
+    })
+}
+
+/// The points of the three sub-components of a split, which share the factor `l`: for sub
+/// `k`, point 0 is its mean `m_k`, points `i` are `m_k + L e_i` and `n + i` are
+/// `m_k - L e_i` (`i = 1..n`), formed as the cubature update always formed them.
+fn split_points(subs: &[GaussianState; 3], l: &StateMatrix) -> [[StateVector; SIGMA_POINTS]; 3] {
+    let mut pts = [[StateVector::zeros(); SIGMA_POINTS]; 3];
+    for (sub, out) in subs.iter().zip(&mut pts) {
+        let x = &sub.mean;
+        out[0] = *x;
+        for i in 0..STATE_DIM {
+            let col: StateVector = l.column(i).into_owned();
+            out[1 + i] = x + col;
+            out[1 + STATE_DIM + i] = x - col;
+        }
+    }
+    pts
 }
 
 /// What one step of the components gives before the mixture is normalised: the updated
@@ -96,7 +111,7 @@ pub(crate) struct StepParts {
 /// when no component could be updated (the first error); the contents of `parts` are then
 /// unspecified.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn step_components_into<M: MeasurementModel<1>>(
+pub(crate) fn step_components_into<M: BatchPredict>(
     gs: &GsCkf,
     motion: &NearlyConstantVelocity,
     in_states: &[GaussianState],
@@ -130,10 +145,15 @@ pub(crate) fn step_components_into<M: MeasurementModel<1>>(
     *splits = 0;
     let mut first_error: Option<Error> = None;
     let mut alive = n;
+    // The nonlinearity measure's points and bearings, and a split's updated
+    // sub-components, in buffers shared by the components.
+    let mut pts = [StateVector::zeros(); SIGMA_POINTS];
+    let mut zs = [0.0; SIGMA_POINTS];
+    let mut sub_states = [GaussianState::new(StateVector::zeros(), StateMatrix::zeros()); 3];
     for (s, &lw) in in_states.iter().zip(in_log_w) {
         let res: Result<()> = (|| {
             let pred = ckf.predict(s, motion, dt)?;
-            let (nl, pts, zs) = nonlinearity_with_points(ckf, &pred.state, model)?;
+            let nl = nonlinearity_with_points(ckf, &pred.state, model, &mut pts, &mut zs)?;
             let nu = nl.measure;
             let may_split = !cfg.keep_splits || alive + 2 <= cfg.max_components;
             if nu > cfg.split_threshold && may_split {
@@ -145,19 +165,24 @@ pub(crate) fn step_components_into<M: MeasurementModel<1>>(
                 )?;
                 // The three share one covariance, hence one factor of their points.
                 let factor = cholesky(subs[0].cov * 4.0, "GS-CKF split: sub-covariance")?;
-                let mut sub_states = [pred.state; 3];
                 let mut sub_lw = [0.0; 3];
                 let mut ns = 0;
                 // The split's weights are `SPLIT_WEIGHTS`, whose logs the filter holds.
                 debug_assert_eq!(ws, split::SPLIT_WEIGHTS);
-                for (ln_wa, sub) in gs.ln_split_weights.iter().zip(&subs) {
-                    match cubature_update(sub, factor.l(), value[0], model) {
-                        Ok((st, inn)) => {
+                // Their 27 points' measurements in one batch.
+                let pts3 = split_points(&subs, factor.l());
+                let mut zs3 = [[0.0; SIGMA_POINTS]; 3];
+                model.predict_many(pts3.as_flattened(), zs3.as_flattened_mut());
+                for ((ln_wa, sub), zk) in gs.ln_split_weights.iter().zip(&subs).zip(&zs3) {
+                    // Written in the next free slot, which counts only when the update
+                    // succeeds.
+                    let slot = &mut sub_states[ns];
+                    match cubature_update(sub, factor.l(), zk, value[0], model, slot) {
+                        Ok(inn) => {
                             let lp = lw + ln_wa;
                             prior_log_w.push(lp);
                             innovations.push(inn);
                             sub_lw[ns] = lp + mixture::log_likelihood(&inn);
-                            sub_states[ns] = st;
                             ns += 1;
                         }
                         Err(e) => {

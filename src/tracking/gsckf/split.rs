@@ -6,11 +6,11 @@ use nalgebra::SymmetricEigen;
 use crate::error::{Error, Result};
 
 use super::super::bearing::BearingModel;
-use super::super::models::MeasurementModel;
 use super::super::sigma::{SIGMA_POINTS, SigmaPointKf};
 use super::super::state::{
     GaussianState, STATE_DIM, StateMatrix, StateVector, cholesky, symmetrise,
 };
+use super::points::BatchPredict;
 use crate::units;
 
 /// The nonlinearity of a bearing over a Gaussian (module documentation, steps 2 and 3).
@@ -37,31 +37,29 @@ pub fn nonlinearity(
     state: &GaussianState,
     model: &BearingModel,
 ) -> Result<Nonlinearity> {
-    nonlinearity_with_points(ckf, state, model).map(|(nl, _, _)| nl)
+    let mut pts = [StateVector::zeros(); SIGMA_POINTS];
+    let mut zs = [0.0; SIGMA_POINTS];
+    nonlinearity_with_points(ckf, state, model, &mut pts, &mut zs)
 }
 
-/// [`nonlinearity`], also returning the cubature points it drew and their bearings, so that
-/// an unsplit component's update reuses them instead of factorising and evaluating again.
+/// [`nonlinearity`], also giving the cubature points it drew and their bearings (in `pts`
+/// and `zs`, overwritten), so that an unsplit component's update reuses them instead of
+/// factorising and evaluating again.
 ///
 /// Generic over the measurement: a line array's conical angle (a function of position
 /// only, like the bearing) uses the same formulas, its differences of angles in `[0, pi]`
 /// left unchanged by the wrap.
-pub(super) fn nonlinearity_with_points<M: MeasurementModel<1>>(
+pub(super) fn nonlinearity_with_points<M: BatchPredict>(
     ckf: &SigmaPointKf,
     state: &GaussianState,
     model: &M,
-) -> Result<(
-    Nonlinearity,
-    [StateVector; SIGMA_POINTS],
-    [f64; SIGMA_POINTS],
-)> {
-    let pts = ckf.sigma_points(state)?;
+    pts: &mut [StateVector; SIGMA_POINTS],
+    zs: &mut [f64; SIGMA_POINTS],
+) -> Result<Nonlinearity> {
+    ckf.points_into(state, "sigma points", pts)?;
     let n = STATE_DIM as f64;
     let w = 1.0 / (2.0 * n);
-    let mut zs = [0.0; SIGMA_POINTS];
-    for (z, p) in zs.iter_mut().zip(&pts) {
-        *z = model.predict(p)[0];
-    }
+    model.predict_many(pts, zs);
     let z0 = zs[0];
     let z_bar =
         units::wrap_pi(z0 + w * zs[1..].iter().map(|z| units::wrap_pi(z - z0)).sum::<f64>());
@@ -155,15 +153,11 @@ pub(super) fn nonlinearity_with_points<M: MeasurementModel<1>>(
             context: "GS-CKF nonlinearity measure".to_string(),
         });
     }
-    Ok((
-        Nonlinearity {
-            measure,
-            direction,
-            direction_mahalanobis2: m2,
-        },
-        pts,
-        zs,
-    ))
+    Ok(Nonlinearity {
+        measure,
+        direction,
+        direction_mahalanobis2: m2,
+    })
 }
 
 /// The unit eigenvector of the largest eigenvalue of the symmetric `m` (first in order on
