@@ -15,7 +15,7 @@ use super::super::state::{
     GaussianState, STATE_DIM, StateMatrix, StateVector, check_spd, cholesky, symmetrise,
 };
 use super::GsCkf;
-use super::points::BatchPredict;
+use super::points::{BatchPredict, wrap_all};
 use super::split::{self, nonlinearity_with_points, split_three_with};
 use crate::units;
 
@@ -40,18 +40,21 @@ fn cubature_update<M: MeasurementModel<1>>(
     out: &mut GaussianState,
 ) -> Result<Innovation<1>> {
     let x = &state.mean;
-    let (z0, zs) = (zk[0], &zk[1..]);
+    let z0 = zk[0];
+    let mut dz: [f64; 2 * STATE_DIM] = std::array::from_fn(|i| zk[1 + i] - z0);
+    wrap_all(&mut dz);
     let mut mean_off = 0.0;
-    for z in zs {
-        mean_off += units::wrap_pi(z - z0);
+    for d in dz {
+        mean_off += d;
     }
     let w = 1.0 / (2 * STATE_DIM) as f64;
     let z_bar = units::wrap_pi(z0 + w * mean_off);
+    let mut r: [f64; 2 * STATE_DIM] = std::array::from_fn(|i| zk[1 + i] - z_bar);
+    wrap_all(&mut r);
     let mut s = model.noise()[(0, 0)];
     let mut pxz = StateVector::zeros();
     for i in 0..STATE_DIM {
-        let rp = units::wrap_pi(zs[i] - z_bar);
-        let rm = units::wrap_pi(zs[STATE_DIM + i] - z_bar);
+        let (rp, rm) = (r[i], r[STATE_DIM + i]);
         s += w * (rp * rp + rm * rm);
         pxz += l.column(i) * (w * (rp - rm));
     }

@@ -4,10 +4,13 @@
 //! bits as the scalar [`crate::fastmath::atan2`] that [`BearingModel`] uses one point at a
 //! time).
 
+use std::f64::consts::PI;
+
 use super::super::bearing::BearingModel;
 use super::super::line_array::LineArrayModel;
 use super::super::models::MeasurementModel;
 use super::super::state::StateVector;
+use crate::units;
 
 /// A one-dimensional measurement model that can predict many points at once, with the bits
 /// of [`MeasurementModel::predict`] at each.
@@ -20,6 +23,66 @@ pub(crate) trait BatchPredict: MeasurementModel<1> {
             *o = self.predict(p)[0];
         }
     }
+}
+
+/// [`units::wrap_pi`] of every element in place, with a single test of the common case
+/// that all are already in (-pi, pi] (which the wrap returns unchanged): the bits of the
+/// element-by-element wrap.
+#[inline(always)]
+pub(super) fn wrap_all<const N: usize>(d: &mut [f64; N]) {
+    if !all_inside(d) {
+        for a in d.iter_mut() {
+            *a = units::wrap_pi(*a);
+        }
+    }
+}
+
+/// Whether every element is in (-pi, pi] (false for a NaN): two lanes at a time with SSE2
+/// (part of every x86-64 processor, so its run-time check is a constant), element by
+/// element otherwise.
+#[inline(always)]
+fn all_inside<const N: usize>(d: &[f64; N]) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("sse2") {
+        // SAFETY: the processor supports SSE2 (checked just above).
+        return unsafe { all_inside_sse2(d) };
+    }
+    all_inside_portable(d)
+}
+
+/// [`all_inside`] element by element.
+#[inline(always)]
+fn all_inside_portable(d: &[f64]) -> bool {
+    let mut inside = true;
+    for &a in d {
+        inside &= (a > -PI) & (a <= PI);
+    }
+    inside
+}
+
+/// [`all_inside`] with SSE2: both comparisons are ordered, so a NaN lane fails them.
+///
+/// # Safety
+/// The processor must support SSE2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "sse2")]
+#[inline]
+unsafe fn all_inside_sse2<const N: usize>(d: &[f64; N]) -> bool {
+    use std::arch::x86_64::{
+        _mm_and_pd, _mm_cmpgt_pd, _mm_cmple_pd, _mm_movemask_pd, _mm_set_pd, _mm_set1_pd,
+    };
+    let (lo, hi) = (_mm_set1_pd(-PI), _mm_set1_pd(PI));
+    let pairs = d.chunks_exact(2);
+    let mut ok = if all_inside_portable(pairs.remainder()) {
+        3
+    } else {
+        0
+    };
+    for p in pairs {
+        let v = _mm_set_pd(p[1], p[0]);
+        ok &= _mm_movemask_pd(_mm_and_pd(_mm_cmpgt_pd(v, lo), _mm_cmple_pd(v, hi)));
+    }
+    ok == 3
 }
 
 /// The points a batch holds at most on the stack (the bearing's offsets from the sensor);
@@ -50,6 +113,45 @@ impl BatchPredict for LineArrayModel {}
 mod tests {
     use super::*;
     use nalgebra::Vector2;
+
+    #[test]
+    fn wrap_all_is_the_elementwise_wrap() {
+        let vals = [
+            0.0,
+            -0.0,
+            PI,
+            -PI,
+            3.2,
+            -3.2,
+            7.0,
+            -7.0,
+            1e-300,
+            100.0,
+            f64::NAN,
+            f64::INFINITY,
+        ];
+        for (i, &a) in vals.iter().enumerate() {
+            for &b in &vals[i..] {
+                let mut d = [0.1, a, -2.0, b];
+                wrap_all(&mut d);
+                for (x, y) in d.iter().zip([0.1, a, -2.0, b]) {
+                    let want = units::wrap_pi(y);
+                    assert!(x.to_bits() == want.to_bits(), "{a} {b}: {x} vs {want}");
+                }
+                // An odd length (the element outside the pairs).
+                let mut e = [a, 0.5, b];
+                wrap_all(&mut e);
+                for (x, y) in e.iter().zip([a, 0.5, b]) {
+                    assert!(x.to_bits() == units::wrap_pi(y).to_bits(), "{a} {b}");
+                }
+                let inside = |v: f64| v > -PI && v <= PI;
+                let want = inside(a) && inside(b);
+                assert_eq!(all_inside(&[a, b]), want, "{a} {b}");
+                assert_eq!(all_inside(&[0.2, a, b]), want, "{a} {b}");
+                assert_eq!(all_inside_portable(&[a, b]), want, "{a} {b}");
+            }
+        }
+    }
 
     #[test]
     fn bearing_batch_matches_predict_bit_for_bit() {

@@ -10,7 +10,7 @@ use super::super::sigma::{SIGMA_POINTS, SigmaPointKf};
 use super::super::state::{
     GaussianState, STATE_DIM, StateMatrix, StateVector, cholesky, symmetrise,
 };
-use super::points::BatchPredict;
+use super::points::{BatchPredict, wrap_all};
 use crate::units;
 
 /// The nonlinearity of a bearing over a Gaussian (module documentation, steps 2 and 3).
@@ -61,13 +61,17 @@ pub(super) fn nonlinearity_with_points<M: BatchPredict>(
     let w = 1.0 / (2.0 * n);
     model.predict_many(pts, zs);
     let z0 = zs[0];
-    let z_bar =
-        units::wrap_pi(z0 + w * zs[1..].iter().map(|z| units::wrap_pi(z - z0)).sum::<f64>());
+    // The wrapped differences from the central bearing, for the mean and again for the
+    // second differences below.
+    let mut dz: [f64; 2 * STATE_DIM] = std::array::from_fn(|i| zs[1 + i] - z0);
+    wrap_all(&mut dz);
+    let z_bar = units::wrap_pi(z0 + w * dz.iter().sum::<f64>());
+    let mut r: [f64; 2 * STATE_DIM] = std::array::from_fn(|i| zs[1 + i] - z_bar);
+    wrap_all(&mut r);
     let mut c_z = 0.0;
     let mut explained = 0.0;
     for i in 0..STATE_DIM {
-        let rp = units::wrap_pi(zs[1 + i] - z_bar);
-        let rm = units::wrap_pi(zs[1 + STATE_DIM + i] - z_bar);
+        let (rp, rm) = (r[i], r[STATE_DIM + i]);
         c_z += w * (rp * rp + rm * rm);
         let a = w * (rp - rm);
         explained += n * a * a;
@@ -86,7 +90,7 @@ pub(super) fn nonlinearity_with_points<M: BatchPredict>(
     let mut scale = [0.0; STATE_DIM]; // b_j = Lc e_{axis_j} * scale_j
     let mut nb = 0;
     for i in 0..STATE_DIM {
-        let d = units::wrap_pi(zs[1 + i] - z0) + units::wrap_pi(zs[1 + STATE_DIM + i] - z0);
+        let d = dz[i] + dz[STATE_DIM + i];
         let axis = pts[1 + i] - state.mean;
         let len = axis.norm();
         if d != 0.0 && len > 0.0 {
