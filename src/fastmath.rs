@@ -2,6 +2,8 @@
 //! filters' bearing predictions), where the C library's correctly rounded routines were a
 //! third of the time. Each agrees with the standard library to a couple of units in the last
 //! place (tested over millions of arguments) and falls back to it outside its range.
+//! [`atan2_many`] is [`atan2`] over slices, four lanes at a time with AVX2 where the
+//! processor has it, with the scalar function's bits.
 
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_6, PI};
 
