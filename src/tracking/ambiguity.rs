@@ -167,6 +167,7 @@ impl AxisFrame {
     /// it exactly (heading 0, across-axis offset 0), so that a straight tow is exactly
     /// symmetric: a cable model's integrator leaves ~1e-12 rad of jitter in the heading of a
     /// straight-towed array, which would otherwise move the weights by ~1e-9 before a turn.
+    #[inline]
     pub(crate) fn pose(&self, p: &SensorPose) -> SensorPose {
         let d = p.position - self.origin;
         let mut position = Vector2::new(self.c * d.x + self.s * d.y, -self.s * d.x + self.c * d.y);
@@ -186,6 +187,7 @@ impl AxisFrame {
 
     /// A frame state in east-north: `T x + [o, 0]`, `T P T^T`, with `T = blockdiag(R, R)` and
     /// `R` the rotation by `+psi0`.
+    #[inline]
     pub(crate) fn world_of(self, g: &GaussianState) -> GaussianState {
         let (c, s) = (self.c, self.s);
         let m = &g.mean;
@@ -223,6 +225,7 @@ impl AxisFrame {
 /// 2x2 block `R P_ij R^T`), exactly symmetric: the diagonal blocks take their lower
 /// off-diagonal entry for both (the two come from two different sums). Written out (no
 /// loops, no index checks): it runs three times per sample of a two-hypothesis run.
+#[inline]
 fn rotate_cov(p: &Matrix4<f64>, c: f64, s: f64) -> Matrix4<f64> {
     // R B R^T of the block at rows i.., columns j..: [[q00, q01], [q10, q11]].
     let block = |i: usize, j: usize| {

@@ -204,34 +204,20 @@ impl LineArrayModel {
     /// The model of an array at `pose` (position, depth, heading in mathematical radians and
     /// pitch) looking at a target at depth `target_depth_m`, with noise `sd_rad`;
     /// `Err(Invalid)` unless all are finite and `sd_rad > 0`.
+    #[inline]
     pub fn new(pose: &SensorPose, target_depth_m: f64, sd_rad: f64) -> Result<Self> {
-        if !(pose.position.x.is_finite() && pose.position.y.is_finite()) {
-            return Err(Error::invalid(
-                "LineArrayModel",
-                "sensor",
-                "position must be finite",
-            ));
-        }
-        for (field, v) in [
-            ("heading", pose.heading),
-            ("depth", pose.depth),
-            ("pitch", pose.pitch),
-            ("target_depth_m", target_depth_m),
-        ] {
-            if !v.is_finite() {
-                return Err(Error::invalid(
-                    "LineArrayModel",
-                    field,
-                    format!("must be finite (got {v})"),
-                ));
-            }
-        }
-        if !(sd_rad.is_finite() && sd_rad > 0.0) {
-            return Err(Error::invalid(
-                "LineArrayModel",
-                "sd_rad",
-                format!("must be a finite standard deviation > 0 rad (got {sd_rad})"),
-            ));
+        // One test for the usual case (a model is built per sample per tracker); the error,
+        // when there is one, from the field-by-field checks of `invalid`.
+        let ok = pose.position.x.is_finite()
+            && pose.position.y.is_finite()
+            && pose.heading.is_finite()
+            && pose.depth.is_finite()
+            && pose.pitch.is_finite()
+            && target_depth_m.is_finite()
+            && sd_rad.is_finite()
+            && sd_rad > 0.0;
+        if !ok {
+            return Err(Self::invalid(pose, target_depth_m, sd_rad));
         }
         Ok(LineArrayModel {
             sensor: pose.position,
@@ -242,6 +228,35 @@ impl LineArrayModel {
         })
     }
 
+    /// The error [`LineArrayModel::new`] reports for arguments that fail its test: the
+    /// first non-finite field (position, heading, depth, pitch, target depth), else the
+    /// standard deviation.
+    #[cold]
+    fn invalid(pose: &SensorPose, target_depth_m: f64, sd_rad: f64) -> Error {
+        if !(pose.position.x.is_finite() && pose.position.y.is_finite()) {
+            return Error::invalid("LineArrayModel", "sensor", "position must be finite");
+        }
+        for (field, v) in [
+            ("heading", pose.heading),
+            ("depth", pose.depth),
+            ("pitch", pose.pitch),
+            ("target_depth_m", target_depth_m),
+        ] {
+            if !v.is_finite() {
+                return Error::invalid(
+                    "LineArrayModel",
+                    field,
+                    format!("must be finite (got {v})"),
+                );
+            }
+        }
+        Error::invalid(
+            "LineArrayModel",
+            "sd_rad",
+            format!("must be a finite standard deviation > 0 rad (got {sd_rad})"),
+        )
+    }
+
     /// A measurement of value `cone_rad` at `t_s` by this model.
     pub fn measurement(self, t_s: f64, cone_rad: f64) -> ConeMeasurement {
         Measurement::new(t_s, Vector1::new(cone_rad), self)
@@ -249,11 +264,13 @@ impl LineArrayModel {
 
     /// The noise-free conical angle of a target at horizontal position `target` (at the
     /// model's target depth), rad in `[0, pi]`.
+    #[inline]
     pub fn cone_to(&self, target: &Vector2<f64>) -> f64 {
         conical_angle_3d(&self.axis, &self.los(target))
     }
 
     /// The 3-D line of sight to a target at horizontal position `target`.
+    #[inline]
     fn los(&self, target: &Vector2<f64>) -> Vector3<f64> {
         let pose = SensorPose {
             t: 0.0,

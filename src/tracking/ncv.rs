@@ -59,6 +59,7 @@ impl NearlyConstantVelocity {
 }
 
 impl MotionModel for NearlyConstantVelocity {
+    #[inline]
     fn propagate(&self, x: &StateVector, dt: f64) -> StateVector {
         StateVector::new(x[0] + dt * x[2], x[1] + dt * x[3], x[2], x[3])
     }

@@ -174,15 +174,7 @@ pub(crate) fn point(
     log_w: &[f64; 2],
     innovations: &[Option<Innovation<1>>; 2],
 ) -> SidePoint {
-    // A side's log-weight is its one component's (`-inf` once it failed).
-    let (lp, ls) = (log_w[0], log_w[1]);
-    let p_starboard = match (lp.is_finite(), ls.is_finite()) {
-        (true, true) => 1.0 / (1.0 + (lp - ls).exp()),
-        (true, false) => 0.0,
-        _ => 1.0,
-    };
-    let merged = merge_pair([1.0 - p_starboard, p_starboard], states);
-    let likelier = usize::from(p_starboard > 0.5);
+    let (merged, p_starboard, likelier) = summary(states, log_w);
     SidePoint::in_frame(
         frame,
         t_s,
@@ -193,11 +185,29 @@ pub(crate) fn point(
     )
 }
 
+/// The merged estimate (in the axis frame), the probability of the starboard side and the
+/// index of the likelier side, from the two states and their log-weights.
+#[inline(always)]
+fn summary(states: &[GaussianState; 2], log_w: &[f64; 2]) -> (GaussianState, f64, usize) {
+    // A side's log-weight is its one component's (`-inf` once it failed).
+    let (lp, ls) = (log_w[0], log_w[1]);
+    let p_starboard = match (lp.is_finite(), ls.is_finite()) {
+        // Equal log-weights (an exactly mirrored pair) give `1 / (1 + e^0) = 1/2` exactly,
+        // without the call.
+        (true, true) if lp == ls => 0.5,
+        (true, true) => 1.0 / (1.0 + (lp - ls).exp()),
+        (true, false) => 0.0,
+        _ => 1.0,
+    };
+    let merged = merge_pair([1.0 - p_starboard, p_starboard], states);
+    (merged, p_starboard, usize::from(p_starboard > 0.5))
+}
+
 /// [`super::merge`] of two weighted states, `m = sum w_s m_s`, `P = sum w_s (P_s + (m_s -
 /// m)(m_s - m)^T)`, zero weights skipped: the same operations on each entry in the same
 /// order (the sums start from `+0`, so the sign of a zero term never shows), written out
 /// entry by entry instead of through whole-matrix temporaries.
-#[inline]
+#[inline(always)]
 pub(crate) fn merge_pair(w: [f64; 2], g: &[GaussianState; 2]) -> GaussianState {
     let mut mean = StateVector::zeros();
     for k in 0..2 {
