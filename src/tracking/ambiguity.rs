@@ -253,6 +253,7 @@ fn rotate_cov(p: &Matrix4<f64>, c: f64, s: f64) -> Matrix4<f64> {
 
 /// The mirror of a state in the x axis: `y, v_y` negated, `P_ij` times `d_i d_j` with
 /// `d = (1, -1, 1, -1)`; exact in floating point.
+#[inline]
 pub fn mirror_state(g: &GaussianState) -> GaussianState {
     let d = Vector4::new(1.0, -1.0, 1.0, -1.0);
     let mean: StateVector = g.mean.component_mul(&d);
