@@ -24,9 +24,11 @@
 //! cone model is exactly symmetric in that frame (`atan2(|a x d|, a . d)` with `a = (1, 0)`),
 //! and a Gaussian filter maps the mirror to the mirror (its Cholesky factors and sigma
 //! points are mirrored, up to the order of its sums). A later pose on the first axis to within
-//! 1e-9 rad and 1e-6 m is put on it exactly ([`SNAP_HEADING_RAD`]). Tested: on a straight
-//! tow the weights stay 1/2 to rounding. The merged estimate is turned back to east-north for
-//! the output, each hypothesis when it is read ([`SidePoint`]).
+//! 1e-9 rad and 1e-6 m is put on it exactly ([`SNAP_HEADING_RAD`]), and while the poses stay
+//! on it the starboard side is computed as the port side's mirror, for every filter (so the
+//! order of a sigma-point filter's sums cannot break the symmetry: [`pair`]). Tested: on a
+//! straight tow the weights stay exactly 1/2. The merged estimate is turned back to
+//! east-north for the output, each hypothesis when it is read ([`SidePoint`]).
 //!
 //! A sample in the endfire blind sector (`cone == None`) is a prediction only.
 
@@ -378,6 +380,21 @@ fn run_bank<F: Filter>(
     obs: &[ConeObservation],
     out: &mut Vec<SidePoint>,
 ) -> std::result::Result<(), FilterFailure> {
+    run_bank_with(filter, motion, prior, noise, config, obs, out, true)
+}
+
+/// [`run_bank`] with the exact-mirror rule on or off (`mirror`; the tests compare the two).
+#[allow(clippy::too_many_arguments)]
+fn run_bank_with<F: Filter>(
+    filter: &F,
+    motion: &NearlyConstantVelocity,
+    prior: &BearingPrior,
+    noise: &ConeNoise,
+    config: &SideBankConfig,
+    obs: &[ConeObservation],
+    out: &mut Vec<SidePoint>,
+    mirror: bool,
+) -> std::result::Result<(), FilterFailure> {
     out.clear();
     let fail = |step: usize, t_s: f64, error: Error| FilterFailure { step, t_s, error };
     let (frame, states, log_w) = initiate(prior, noise, config, obs)?;
@@ -394,6 +411,7 @@ fn run_bank<F: Filter>(
     let t0 = obs[0].t_s;
     out.push(point(&frame, t0, &hyp));
     let mut t = t0;
+    let mut mirrored = mirror;
     for (k, o) in obs.iter().enumerate().skip(1) {
         let dt = time_step(t, o.t_s).map_err(|e| fail(k, o.t_s, e))?;
         let pose = frame.pose(&o.pose);
@@ -404,8 +422,14 @@ fn run_bank<F: Filter>(
             ),
             None => None,
         };
+        // The exact-mirror rule of `pair` (module docs): on the first axis, while every
+        // port component has been updated, the starboard side is the port side's mirror.
+        mirrored = mirrored && pose.heading == 0.0 && pose.position.y == 0.0;
         let mut last_err = None;
-        for h in hyp.iter_mut() {
+        for (side, h) in hyp.iter_mut().enumerate() {
+            if side == 1 && mirrored {
+                break;
+            }
             for i in 0..h.states.len() {
                 if !h.log_w[i].is_finite() {
                     continue;
@@ -421,9 +445,21 @@ fn run_bank<F: Filter>(
                     Err(e) => {
                         h.log_w[i] = f64::NEG_INFINITY;
                         last_err = Some(e);
+                        // The starboard side runs on its own from here (its own error).
+                        if side == 0 && mirrored {
+                            mirrored = false;
+                        }
                     }
                 }
             }
+        }
+        if mirrored {
+            let [port, starboard] = &mut hyp;
+            for (s, p) in starboard.states.iter_mut().zip(&port.states) {
+                *s = mirror_state(p);
+            }
+            starboard.log_w.clone_from(&port.log_w);
+            starboard.innovations.clone_from(&port.innovations);
         }
         if hyp.iter().all(|h| !h.alive()) {
             let e = last_err.unwrap_or_else(|| Error::NonFinite {

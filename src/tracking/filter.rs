@@ -71,8 +71,9 @@ pub trait Filter: Send + Sync {
     /// (each entry of every product it forms is a sum of terms carrying the same sign
     /// factor `d_i d_j`, summed in the same order); false by default, and for the
     /// sigma-point filters, whose mirrored points come in another order (so their sums are
-    /// rounded differently). The two-hypothesis runs use it to compute one update of an
-    /// exactly mirrored pair ([`crate::tracking::ambiguity`]).
+    /// rounded differently). The two-hypothesis runs compute one update of an exactly
+    /// mirrored pair and mirror it for every filter ([`crate::tracking::ambiguity`]); for a
+    /// filter with this property that is the full computation's bits (tested).
     fn mirror_exact(&self) -> bool {
         false
     }

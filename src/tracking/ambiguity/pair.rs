@@ -7,11 +7,15 @@
 //! and across-axis offset 0 in the axis frame, as [`super::AxisFrame::pose`] snaps a
 //! straight tow) and the starboard state is the bit-exact mirror of the port one (the
 //! initiation makes it so), the cone model is exactly mirror-symmetric (the same predicted
-//! cone, the Jacobian mirrored), and a filter whose predict and update commute with the
-//! mirror bit for bit ([`Filter::mirror_exact`]: the EKF) gives the starboard update as
-//! the mirror of the port one, with the same innovation and likelihood. The run then
-//! computes the port update and mirrors it instead of running the filter a second time;
-//! the outputs are the same bits (tested against the full computation).
+//! cone, the Jacobian mirrored), so the starboard hypothesis *is* the port one's mirror,
+//! with the same innovation and likelihood. The run computes the port update and mirrors it
+//! instead of running the filter a second time, for every filter: for one whose predict and
+//! update commute with the mirror bit for bit ([`Filter::mirror_exact`]: the EKF) these are
+//! the bits of the full computation (tested); for the sigma-point filters, whose mirrored
+//! points come in another order, the full computation would differ from the mirror by the
+//! rounding of their sums, an asymmetry the design forbids (it would move the
+//! weights off 1/2 before the turn), so the mirror is the definition. The rule stops for
+//! good at the first pose off the first axis, or when a port update fails.
 
 use nalgebra::Vector1;
 
@@ -34,15 +38,7 @@ pub(super) fn run_pair<F: Filter>(
     obs: &[ConeObservation],
     out: &mut Vec<SidePoint>,
 ) -> std::result::Result<(), FilterFailure> {
-    run_pair_with(
-        filter,
-        motion,
-        prior,
-        noise,
-        obs,
-        out,
-        filter.mirror_exact(),
-    )
+    run_pair_with(filter, motion, prior, noise, obs, out, true)
 }
 
 /// [`run_pair`], with the mirror shortcut allowed or not (`mirror`; the tests compare the

@@ -100,10 +100,10 @@ fn mirror_in(p: &SensorPose, x: &Vector2<f64>) -> Vector2<f64> {
 }
 
 /// On a straight tow (course 140 deg, the axis not along a frame axis) the two hypotheses
-/// stay mirror images and the weights stay at 1/2: for the EKF, UKF and CKF, over 30 noisy
-/// samples of each of 5 seeds. Bound 1e-12: the remaining asymmetry is the rounding of the
-/// sensor positions rotated into the axis frame (~1e-13 m across) and, for the sigma-point
-/// filters, the order of their sums.
+/// stay mirror images and the weights stay at 1/2 exactly: for the EKF, UKF and CKF, over 30
+/// noisy samples of each of 5 seeds (the sensor positions rotated into the axis frame are
+/// ~1e-13 m off the axis and snapped onto it; the starboard side is then the port side's
+/// mirror by construction, whatever the order of a sigma-point filter's sums).
 #[test]
 fn weights_stay_half_on_a_straight_tow() {
     let poses = ship_poses(false);
@@ -114,7 +114,7 @@ fn weights_stay_half_on_a_straight_tow() {
         for (name, pts) in ["ekf", "ukf", "ckf"].iter().zip(&runs) {
             for (p, o) in pts.iter().zip(&obs) {
                 assert!(
-                    (p.p_starboard - 0.5).abs() < 1e-12,
+                    p.p_starboard == 0.5,
                     "{name} seed {seed} t {}: {}",
                     p.t_s,
                     p.p_starboard
@@ -274,17 +274,17 @@ fn bits(pts: &[SidePoint]) -> Vec<u64> {
 }
 
 /// The one-filter-per-side run ([`pair::run_pair`]) gives the general bank's bits with one
-/// component per side, and its mirror shortcut (the starboard update of an exact mirror pair
-/// on the first axis computed as the port one's mirror) gives the bits of the full
-/// computation for the EKF ([`Filter::mirror_exact`]): straight and turning tows, noisy and
-/// noise-free cones, 5 seeds, a blind sample in the middle. The test can fail: the shortcut
-/// forced on the UKF and the CKF (whose mirrored sigma points come in another order) does
-/// change bits, which is why they do not take it.
+/// component per side, with the exact-mirror rule (the starboard update of an exact mirror
+/// pair on the first axis computed as the port one's mirror) and without it; for the EKF
+/// ([`Filter::mirror_exact`]) the rule gives the bits of the full computation: straight and
+/// turning tows, noisy and noise-free cones, 5 seeds, a blind sample in the middle. The
+/// test can fail: for the UKF and the CKF (whose mirrored sigma points come in another
+/// order) the rule does change bits, which is why it is a rule for them.
 #[test]
-fn one_filter_per_side_and_its_mirror_shortcut_give_the_general_banks_bits() {
+fn one_filter_per_side_and_its_mirror_rule_give_the_general_banks_bits() {
     let (ekf, ukf, ckf) = filters();
     let (m, pr, n, one) = (motion(), prior(), law(), SideBankConfig::single());
-    let mut sigma_shortcut_differs = [false, false];
+    let mut sigma_rule_differs = [false, false];
     for turn in [false, true] {
         let poses = ship_poses(turn);
         for seed in 0..5 {
@@ -292,41 +292,49 @@ fn one_filter_per_side_and_its_mirror_shortcut_give_the_general_banks_bits() {
                 let mut obs = cones(&poses, seed, noise_free);
                 obs[7].cone = None;
                 let case = format!("turn {turn} seed {seed} noise-free {noise_free}");
-                // (general, pair without the shortcut, pair with it forced on)
-                fn three<F: Filter>(
+                // (general with the rule, pair with it, general without, pair without)
+                fn four<F: Filter>(
                     f: &F,
                     m: &NearlyConstantVelocity,
                     pr: &BearingPrior,
                     n: &ConeNoise,
                     one: &SideBankConfig,
                     obs: &[ConeObservation],
-                ) -> [Vec<u64>; 3] {
-                    let mut g = Vec::new();
-                    run_bank(f, m, pr, n, one, obs, &mut g).unwrap();
-                    assert_eq!(g.len(), obs.len());
-                    let mut a = Vec::new();
-                    pair::run_pair_with(f, m, pr, n, obs, &mut a, false).unwrap();
-                    let mut b = Vec::new();
-                    pair::run_pair_with(f, m, pr, n, obs, &mut b, true).unwrap();
-                    [bits(&g), bits(&a), bits(&b)]
+                ) -> [Vec<u64>; 4] {
+                    let mut out: [Vec<u64>; 4] = Default::default();
+                    for (k, mirror) in [true, false].into_iter().enumerate() {
+                        let mut g = Vec::new();
+                        run_bank_with(f, m, pr, n, one, obs, &mut g, mirror).unwrap();
+                        assert_eq!(g.len(), obs.len());
+                        let mut a = Vec::new();
+                        pair::run_pair_with(f, m, pr, n, obs, &mut a, mirror).unwrap();
+                        out[2 * k] = bits(&g);
+                        out[2 * k + 1] = bits(&a);
+                    }
+                    out
                 }
-                let [g, a, b] = three(&ekf, &m, &pr, &n, &one, &obs);
-                assert!(g == a && g == b, "ekf {case}");
-                for (k, [g, a, b]) in [
-                    three(&ukf, &m, &pr, &n, &one, &obs),
-                    three(&ckf, &m, &pr, &n, &one, &obs),
+                let [g, a, g0, a0] = four(&ekf, &m, &pr, &n, &one, &obs);
+                assert!(g == a && g0 == a0 && g == g0, "ekf {case}");
+                let mut public = Vec::new();
+                run_two_sided(&ukf, &m, &pr, &n, &obs, &mut public).unwrap();
+                for (k, [g, a, g0, a0]) in [
+                    four(&ukf, &m, &pr, &n, &one, &obs),
+                    four(&ckf, &m, &pr, &n, &one, &obs),
                 ]
                 .into_iter()
                 .enumerate()
                 {
-                    assert!(g == a, "sigma-point filter {k} {case}");
-                    sigma_shortcut_differs[k] |= g != b;
+                    assert!(g == a && g0 == a0, "sigma-point filter {k} {case}");
+                    if k == 0 {
+                        assert_eq!(bits(&public), g, "the public run takes the rule: {case}");
+                    }
+                    sigma_rule_differs[k] |= g != g0;
                 }
             }
         }
     }
     assert!(!ukf.mirror_exact() && !ckf.mirror_exact() && ekf.mirror_exact());
-    assert_eq!(sigma_shortcut_differs, [true, true]);
+    assert_eq!(sigma_rule_differs, [true, true]);
 }
 
 /// The pair's merge written entry by entry gives the general merge's bits, on states with
