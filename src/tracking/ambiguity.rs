@@ -26,7 +26,7 @@
 //! points are mirrored, up to the order of its sums). A later pose on the first axis to within
 //! 1e-9 rad and 1e-6 m is put on it exactly ([`SNAP_HEADING_RAD`]), and while the poses stay
 //! on it the starboard side is computed as the port side's mirror, for every filter (so the
-//! order of a sigma-point filter's sums cannot break the symmetry: [`pair`]). Tested: on a
+//! order of a sigma-point filter's sums cannot break the symmetry). Tested: on a
 //! straight tow the weights stay exactly 1/2. The merged estimate is turned back to
 //! east-north for the output, each hypothesis when it is read ([`SidePoint`]).
 //!
@@ -366,24 +366,13 @@ pub fn run_two_sided_bank<F: Filter>(
     if config.components <= 1 {
         return pair::run_pair(filter, motion, prior, noise, obs, out);
     }
-    run_bank(filter, motion, prior, noise, config, obs, out)
-}
-
-/// The general bank of [`run_two_sided_bank`], any number of components per side (one
-/// component per side runs [`pair::run_pair`], the same bits: tested).
-fn run_bank<F: Filter>(
-    filter: &F,
-    motion: &NearlyConstantVelocity,
-    prior: &BearingPrior,
-    noise: &ConeNoise,
-    config: &SideBankConfig,
-    obs: &[ConeObservation],
-    out: &mut Vec<SidePoint>,
-) -> std::result::Result<(), FilterFailure> {
     run_bank_with(filter, motion, prior, noise, config, obs, out, true)
 }
 
-/// [`run_bank`] with the exact-mirror rule on or off (`mirror`; the tests compare the two).
+/// The general bank of [`run_two_sided_bank`], any number of components per side (one
+/// component per side runs [`pair::run_pair`], the same bits: tested), with the
+/// exact-mirror rule of [`pair`] on or off (`mirror`: on in every run; the tests compare
+/// the two).
 #[allow(clippy::too_many_arguments)]
 fn run_bank_with<F: Filter>(
     filter: &F,

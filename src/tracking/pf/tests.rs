@@ -555,11 +555,7 @@ fn avx2_passes_give_the_same_bits_on_non_finite_and_edge_inputs() {
 /// multiple of four.
 #[test]
 fn resampling_by_stores_gives_the_same_particles_as_by_counts() {
-    let state = GaussianState::new(
-        StateVector::new(1.0, -2.0, 0.5, 0.25),
-        StateMatrix::from_diagonal(&StateVector::new(4.0, 1.0, 0.25, 0.01)),
-    );
-    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let (state, bits) = super::tests_resample::resample_fixture();
     for n in [16usize, 203, 1024] {
         let mut rng = ParticleRng::from_rng(&mut ChaCha8Rng::seed_from_u64(n as u64));
         let base = ParticleCloud::from_gaussian(&state, n, &mut rng).unwrap();

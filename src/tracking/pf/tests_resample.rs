@@ -9,6 +9,21 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 /// The cumulative sums `w_0 + .. + w_j`, added in order.
+/// The bits of a slice of `f64`, element by element.
+type Bits = fn(&[f64]) -> Vec<u64>;
+
+/// The Gaussian the resampling tests draw their clouds from, and a slice's bits.
+pub(super) fn resample_fixture() -> (GaussianState, Bits) {
+    let state = GaussianState::new(
+        StateVector::new(1.0, -2.0, 0.5, 0.25),
+        StateMatrix::from_diagonal(&StateVector::new(4.0, 1.0, 0.25, 0.01)),
+    );
+    fn bits(v: &[f64]) -> Vec<u64> {
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+    (state, bits)
+}
+
 fn cumulative(w: &[f64]) -> Vec<f64> {
     let mut cum = 0.0;
     w.iter()
@@ -57,11 +72,7 @@ fn mark_ends_gives_the_same_marks_as_the_portable_loop() {
 /// resampling that sums them itself.
 #[test]
 fn resampling_from_stored_sums_gives_the_same_particles() {
-    let state = GaussianState::new(
-        StateVector::new(1.0, -2.0, 0.5, 0.25),
-        StateMatrix::from_diagonal(&StateVector::new(4.0, 1.0, 0.25, 0.01)),
-    );
-    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let (state, bits) = resample_fixture();
     for n in [16usize, 203, 1024] {
         let mut rng = ParticleRng::from_rng(&mut ChaCha8Rng::seed_from_u64(n as u64));
         let mut base = ParticleCloud::from_gaussian(&state, n, &mut rng).unwrap();
