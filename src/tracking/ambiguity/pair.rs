@@ -170,21 +170,6 @@ pub(crate) fn point(
     log_w: &[f64; 2],
     innovations: &[Option<Innovation<1>>; 2],
 ) -> SidePoint {
-    let (merged, p_starboard, likelier) = summary(states, log_w);
-    SidePoint::in_frame(
-        frame,
-        t_s,
-        &merged,
-        *states,
-        p_starboard,
-        innovations[likelier],
-    )
-}
-
-/// The merged estimate (in the axis frame), the probability of the starboard side and the
-/// index of the likelier side, from the two states and their log-weights.
-#[inline(always)]
-fn summary(states: &[GaussianState; 2], log_w: &[f64; 2]) -> (GaussianState, f64, usize) {
     // A side's log-weight is its one component's (`-inf` once it failed).
     let (lp, ls) = (log_w[0], log_w[1]);
     let p_starboard = match (lp.is_finite(), ls.is_finite()) {
@@ -196,7 +181,15 @@ fn summary(states: &[GaussianState; 2], log_w: &[f64; 2]) -> (GaussianState, f64
         _ => 1.0,
     };
     let merged = merge_pair([1.0 - p_starboard, p_starboard], states);
-    (merged, p_starboard, usize::from(p_starboard > 0.5))
+    let likelier = usize::from(p_starboard > 0.5);
+    SidePoint::in_frame(
+        frame,
+        t_s,
+        &merged,
+        *states,
+        p_starboard,
+        innovations[likelier],
+    )
 }
 
 /// [`super::merge`] of two weighted states, `m = sum w_s m_s`, `P = sum w_s (P_s + (m_s -

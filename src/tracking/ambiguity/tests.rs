@@ -1,5 +1,6 @@
 use super::*;
 use crate::tracking::{Ekf, SigmaPointKf};
+use crate::units;
 use rand::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 use std::f64::consts::PI;

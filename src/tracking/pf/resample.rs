@@ -30,7 +30,6 @@ impl ParticleCloud {
     pub(crate) fn resample_systematic(&mut self, rng: &mut ParticleRng, cums_ready: bool) {
         let n = self.len();
         let nf = n as f64;
-        let step = 1.0 / nf;
         let shift = rng.uniform();
         let marks = &mut self.marks[..=n];
         marks.fill(0);
@@ -46,9 +45,7 @@ impl ParticleCloud {
             }
         }
         self.copy_marked();
-        self.w.fill(step);
-        self.logw.fill(-nf.ln());
-        self.ess = nf;
+        self.take_copies_with_equal_weights();
     }
 
     /// The copies of resampling: new particle `k` is old particle `min(J_k, N - 1)`,
@@ -85,10 +82,21 @@ impl ParticleCloud {
             *c = vx[i];
             *d = vy[i];
         }
+    }
+
+    /// The end of resampling: the copies made in `scratch` become the particles, each of
+    /// weight `1/N`.
+    #[inline(always)]
+    fn take_copies_with_equal_weights(&mut self) {
+        let nf = self.len() as f64;
+        let [sx, sy, svx, svy] = &mut self.scratch;
         std::mem::swap(&mut self.x, sx);
         std::mem::swap(&mut self.y, sy);
         std::mem::swap(&mut self.vx, svx);
         std::mem::swap(&mut self.vy, svy);
+        self.w.fill(1.0 / nf);
+        self.logw.fill(-nf.ln());
+        self.ess = nf;
     }
 
     /// The reference form of [`ParticleCloud::resample_systematic`] for the tests: the
@@ -97,7 +105,6 @@ impl ParticleCloud {
     pub(crate) fn resample_systematic_by_counts(&mut self, rng: &mut ParticleRng) {
         let n = self.len();
         let nf = n as f64;
-        let step = 1.0 / nf;
         let shift = rng.uniform();
         let marks = &mut self.marks[..=n];
         marks.fill(0);
@@ -113,13 +120,7 @@ impl ParticleCloud {
             let i = j.min(n - 1);
             (sx[k], sy[k], svx[k], svy[k]) = (self.x[i], self.y[i], self.vx[i], self.vy[i]);
         }
-        std::mem::swap(&mut self.x, sx);
-        std::mem::swap(&mut self.y, sy);
-        std::mem::swap(&mut self.vx, svx);
-        std::mem::swap(&mut self.vy, svy);
-        self.w.fill(step);
-        self.logw.fill(-nf.ln());
-        self.ess = nf;
+        self.take_copies_with_equal_weights();
     }
 }
 
