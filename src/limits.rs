@@ -39,12 +39,6 @@ pub const PARTICLES: f64 = 1e7;
 /// particles). 100,000 runs of the default pf need 3.7e10.
 pub const PARTICLE_UPDATES: f64 = 1e12;
 
-/// Line-array studies: bytes of the per-run records held in memory until the end (runs x
-/// trackers x array-pose models x 32 bytes; the resolution quantiles and the paired tests
-/// need every run's). 1000 runs of 9 trackers x 4 models hold 1.2 MB; 4e9 bytes is some
-/// 3.5 million such runs.
-pub const RECORD_BYTES: f64 = 4e9;
-
 /// `steady`: links of the chain (its cost grows with them: about 6 us a link in 3-D, 1e6
 /// links some 6 s). The embedded scenario has 26; one section holds at most 100,000, so
 /// only many sections reach it.

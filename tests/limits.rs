@@ -346,10 +346,9 @@ fn the_shipped_scenarios_are_far_within_every_limit() {
 }
 
 /// A line-array study is estimated like the bearing one (it used to start a trillion runs
-/// and abort allocating their outputs, exit 134): refused at once; with the flag, the
-/// per-run records it must hold cannot be reserved in the 4 GB the test allows, which is
-/// the typed out-of-memory error (exit 1) at once, not an abort. `--particles` applies to
-/// its particle filter too (it used to be ignored).
+/// and abort allocating their outputs, exit 134): refused at once, nothing written; its
+/// memory is flat in the runs (exact sums), so no per-run records are estimated.
+/// `--particles` applies to its particle filter too (it used to be ignored).
 #[test]
 fn a_line_array_study_of_a_trillion_runs_is_refused_and_its_particles_counted() {
     let d = tempfile::tempdir().unwrap();
@@ -369,15 +368,8 @@ fn a_line_array_study_of_a_trillion_runs_is_refused_and_its_particles_counted() 
         &mc,
         &["line-array study", "3.600e14 filter updates", "--runs"],
     );
-    let mut args = mc.to_vec();
-    args.extend(["--allow-large", "--threads", "1"]);
-    let (code, err, dt) = run(d.path(), &args, Duration::from_secs(30));
-    assert_eq!(code, 1, "{err}");
-    assert!(
-        err.contains("running it anyway") && err.contains("per-run records: cannot reserve"),
-        "{err}"
-    );
-    assert!(dt < Duration::from_secs(10), "not at once: {dt:?}");
+    let (_, err, _) = run(d.path(), &mc, Duration::from_secs(30));
+    assert!(!err.contains("per-run records"), "{err}");
     assert!(!d.path().join("m/summary.csv").exists());
     let pf = [
         "mc",

@@ -299,10 +299,11 @@ fn the_summary_csv_keeps_the_bearing_columns_and_adds_the_resolution_columns() {
     }
 }
 
-/// The study is reduced block by block ([`CONE_BLOCK`] runs at a time, for bounded
-/// memory), in run order: the same records and sums on one thread as on two, progress
-/// reported after each block, and a paired comparison of a pair with itself (no spread)
-/// has p = 1/2 (no evidence either way), never NaN.
+/// The study is run block by block ([`CONE_BLOCK`] runs at a time, progress reported
+/// after each block) into exact fixed-point sums: the same sums on one thread as on two,
+/// the final squared-error sum that of the kept runs' values each rounded to the sums'
+/// fixed point, and a paired comparison of a pair with itself (no spread) has p = 1/2 (no
+/// evidence either way), never NaN.
 #[test]
 fn the_study_is_reduced_in_blocks_in_run_order() {
     use std::sync::Mutex;
@@ -328,8 +329,8 @@ fn the_study_is_reduced_in_blocks_in_run_order() {
     assert_eq!(one, two);
     let p = &one.pairs[0];
     assert_eq!(p.n() as u64, CONE_BLOCK + 3);
-    // The final squared-error sum, by hand in run order over the kept runs.
-    let mut sum = 0.0;
+    // The final squared-error sum, by hand over the kept runs.
+    let mut sum = towed_tma::montecarlo::ErrSum::ZERO;
     for run in spec.runs.clone() {
         let draw = e.draw_run(spec.seed, run).unwrap();
         let o = e
@@ -337,11 +338,12 @@ fn the_study_is_reduced_in_blocks_in_run_order() {
             .unwrap();
         if let Ok(m) = o.metrics.as_ref() {
             if !m.lost {
-                sum += m.final_pos_err_m().powi(2);
+                assert!(sum.add(m.samples.last().unwrap().pos_err_m.powi(2)));
             }
         }
     }
-    assert_eq!(*p.sum_sq_pos_kept.last().unwrap(), sum);
+    assert_eq!(*p.sq_pos_kept.last().unwrap(), sum);
+    assert!(sum.0 > 0);
     let same = one.paired(p, p);
     assert_eq!((same.mean_d_m2, same.se_d_m2, same.p), (0.0, 0.0, 0.5));
 }

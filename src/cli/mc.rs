@@ -78,10 +78,15 @@ pub fn finish_study(command: &str, out: &Path, report: &StudyReport) -> anyhow::
 const DEFAULT_FILTERS: &str = "ekf,ukf,gsckf";
 
 /// `mc` on a line-array scenario: the two-hypothesis trackers on conical angles
-/// (`montecarlo::cones`), its table on standard output, `summary.csv` (the bearing
-/// study's columns, then the resolution columns), `line_array_summary.csv` and
-/// `line_array_p_true.csv` in `--out`.
-fn run_line_array(a: &McArgs, sc: &towed_tma::scenario::Scenario) -> anyhow::Result<()> {
+/// (`montecarlo::cones`) over `runs` (the whole study or its `--shard`), its table on
+/// standard output, `summary.csv` (the bearing study's columns, then the resolution
+/// columns), `line_array_summary.csv`, `line_array_p_true.csv` and `study.toml` (the exact
+/// sums, which `merge` reads) in `--out`.
+fn run_line_array(
+    a: &McArgs,
+    sc: &towed_tma::scenario::Scenario,
+    runs: std::ops::Range<u64>,
+) -> anyhow::Result<()> {
     use towed_tma::engagement::line_array::CONE_FILTERS;
     use towed_tma::montecarlo::cones;
     let filters: Vec<String> = if a.filters == DEFAULT_FILTERS {
@@ -106,26 +111,22 @@ fn run_line_array(a: &McArgs, sc: &towed_tma::scenario::Scenario) -> anyhow::Res
         f
     };
     let models = towed_tma::sensor::parse_array_models(&a.sensors, "--sensors")?;
-    if a.plan || a.shard.is_some() {
-        return Err(bad_flag(
-            if a.plan { "--plan" } else { "--shard" },
-            "is not available for a line-array scenario",
-        )
-        .into());
+    if a.plan {
+        return Err(bad_flag("--plan", "is not available for a line-array scenario").into());
     }
     let mut sc = sc.clone();
     a.particles
         .apply("mc", &mut sc, filters.iter().map(String::as_str));
     let spec = cones::ConeStudySpec {
         seed: a.seed,
-        runs: 0..a.runs,
+        runs: runs.clone(),
         filters,
         models,
     };
     let large = a.large.check("mc", &spec.work(&sc))?;
     let engagement = Engagement::from_scenario(&sc)?;
     montecarlo::prepare_out_dir(&a.out)?;
-    let bar = Progress::new("mc", a.quiet, large, a.runs, "runs");
+    let bar = Progress::new("mc", a.quiet, large, runs.end - runs.start, "runs");
     let run = || cones::run_cone_study_progress(&engagement, &spec, &|d| bar.set(d));
     let study = match a.threads {
         Some(n) => rayon::ThreadPoolBuilder::new()
@@ -136,9 +137,21 @@ fn run_line_array(a: &McArgs, sc: &towed_tma::scenario::Scenario) -> anyhow::Res
         None => run()?,
     };
     bar.finish();
-    cones::write_cone_study(&a.out, &study)?;
-    print!("{}", cones::cone_summary_table(&study));
-    note_wrote("mc", &a.out);
+    finish_cone_study("mc", &a.out, &study, &sc)
+}
+
+/// Writes a line-array study's files into `out`, prints its table and notes the
+/// directory: the end of both `mc` and `merge` for line arrays.
+pub fn finish_cone_study(
+    command: &str,
+    out: &Path,
+    study: &towed_tma::montecarlo::cones::ConeStudy,
+    scenario: &towed_tma::scenario::Scenario,
+) -> anyhow::Result<()> {
+    use towed_tma::montecarlo::cones;
+    cones::write_cone_outputs(out, study, scenario)?;
+    print!("{}", cones::cone_summary_table(study));
+    note_wrote(command, out);
     Ok(())
 }
 
@@ -167,7 +180,7 @@ pub fn run(a: &McArgs) -> anyhow::Result<()> {
     };
     let mut sc = a.scenario.load()?;
     if sc.sensor_spec().is_ok_and(|s| s.is_line_array()) {
-        return run_line_array(a, &sc);
+        return run_line_array(a, &sc, runs);
     }
     let sensors = sensors.map_err(|_| {
         bad_flag(

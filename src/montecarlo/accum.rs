@@ -79,6 +79,11 @@ pub type ErrSum = FixedSum<40>;
 /// resolution 8e-25, and room for 2^30 values of magnitude up to 2^17).
 pub type InfoSum = FixedSum<80>;
 
+/// Sums of probabilities (the line-array study's posterior of the true side, in `[0, 1]`;
+/// fraction bits 80: resolution 8e-25, far below the 1.1e-16 of an `f64` near 1/2, and
+/// room for 2^47 ~ 1.4e14 values of at most 1 before the `i128` could overflow).
+pub type ProbSum = FixedSum<80>;
+
 #[cfg(test)]
 mod tests {
     use super::*;

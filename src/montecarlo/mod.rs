@@ -35,7 +35,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use rayon::prelude::*;
 
-pub use self::accum::{ErrSum, FixedSum, InfoSum};
+pub use self::accum::{ErrSum, FixedSum, InfoSum, ProbSum};
 pub use self::closed_loop::ClosedLoop;
 use self::closed_loop::Planned;
 pub use self::output::{

@@ -44,9 +44,9 @@ impl StudySpec {
 
 impl ConeStudySpec {
     /// Every estimate of running this line-array study on scenario `sc`: filter updates
-    /// (runs x samples x trackers x array-pose models), the memory of the per-run records
-    /// ([`limits::RECORD_BYTES`]), the engagement's cable integration and the particle
-    /// filter's sizes.
+    /// (runs x samples x trackers x array-pose models), the engagement's cable integration
+    /// and the particle filter's sizes. Its memory is flat in the runs (exact sums, no
+    /// per-run records), so it has no estimate.
     pub fn work(&self, sc: &Scenario) -> Vec<Estimate> {
         let runs = (self.runs.end - self.runs.start) as f64;
         let samples = sc.sensor.as_ref().map_or(0.0, |s| s.samples as f64);
@@ -58,35 +58,20 @@ impl ConeStudySpec {
              per cent, 100000 to a few per mille",
             num(runs)
         );
-        let mut out = vec![
-            Estimate {
-                what: format!("{}: line-array study", sc.source.name),
-                unit: "filter updates",
-                value: per_filter * filters,
-                limit: limits::FILTER_UPDATES,
-                how: format!(
-                    "{} runs x {} samples x {} trackers x {} array-pose models",
-                    num(runs),
-                    num(samples),
-                    num(filters),
-                    num(models)
-                ),
-                slip: slip.clone(),
-            },
-            Estimate {
-                what: format!("{}: line-array study", sc.source.name),
-                unit: "bytes of per-run records",
-                value: runs * filters * models * 32.0,
-                limit: limits::RECORD_BYTES,
-                how: format!(
-                    "{} runs x {} trackers x {} array-pose models x 32 bytes, held until the end",
-                    num(runs),
-                    num(filters),
-                    num(models)
-                ),
-                slip,
-            },
-        ];
+        let mut out = vec![Estimate {
+            what: format!("{}: line-array study", sc.source.name),
+            unit: "filter updates",
+            value: per_filter * filters,
+            limit: limits::FILTER_UPDATES,
+            how: format!(
+                "{} runs x {} samples x {} trackers x {} array-pose models",
+                num(runs),
+                num(samples),
+                num(filters),
+                num(models)
+            ),
+            slip,
+        }];
         out.extend(sc.engagement_work());
         out.extend(registry::tracker_work(sc, &self.filters, per_filter));
         out

@@ -1,6 +1,7 @@
 //! The readers: a study directory's `study.toml`, and the merge of shard directories into
 //! the report of the unsharded study.
 
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 use super::{StudyFile, StudyReport};
@@ -8,18 +9,70 @@ use crate::engagement::Engagement;
 use crate::error::{Error, Result};
 use crate::montecarlo::StudyAccum;
 
-/// Reads a study directory's `study.toml`.
+/// Reads a study directory's `study.toml`: a bearing study's (a line-array study's is
+/// refused, naming its `study` field: [`crate::montecarlo::cones::read_cone_study`] reads
+/// it).
 pub fn read_study(dir: &Path) -> Result<(StudyFile, PathBuf)> {
+    let (text, path, name) = study_text(dir)?;
+    if crate::montecarlo::cones::is_line_array_text(&text) {
+        return Err(Error::invalid(
+            &name,
+            "study",
+            "is a line-array study, not a bearing study (towed-tma merge merges line-array \
+             shards with each other)",
+        ));
+    }
+    Ok((parse_study(&text, &name)?, path))
+}
+
+/// A study directory's `study.toml`: its text, path, and the name errors give.
+pub(crate) fn study_text(dir: &Path) -> Result<(String, PathBuf, String)> {
     let path = dir.join("study.toml");
     let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, &e))?;
     let name = path.display().to_string();
-    let de = toml::Deserializer::parse(&text)
-        .map_err(|e| Error::invalid(&name, "(syntax)", e.to_string()))?;
-    let file: StudyFile = serde_path_to_error::deserialize(de).map_err(|e| {
+    Ok((text, path, name))
+}
+
+/// Parses a study file, an error naming the file and the field.
+pub(crate) fn parse_study<T: serde::de::DeserializeOwned>(text: &str, name: &str) -> Result<T> {
+    let de = toml::Deserializer::parse(text)
+        .map_err(|e| Error::invalid(name, "(syntax)", e.to_string()))?;
+    serde_path_to_error::deserialize(de).map_err(|e| {
         let field = e.path().to_string();
-        Error::invalid(&name, field, e.into_inner().message().to_string())
-    })?;
-    Ok((file, path))
+        Error::invalid(name, field, e.into_inner().message().to_string())
+    })
+}
+
+/// The union of shards' run ranges `(start, end, file name)`, which must not overlap and
+/// must together be contiguous; an error naming the later file's `run_start` otherwise.
+pub(crate) fn contiguous_runs(mut ranges: Vec<(u64, u64, String)>) -> Result<Range<u64>> {
+    ranges.sort();
+    for w in ranges.windows(2) {
+        let problem = if w[1].0 < w[0].1 {
+            Some(format!(
+                "runs {}..{} overlap runs {}..{} of {}",
+                w[1].0, w[1].1, w[0].0, w[0].1, w[0].2
+            ))
+        } else if w[1].0 > w[0].1 {
+            Some(format!(
+                "runs {}..{} of {} and {}..{} leave a gap",
+                w[0].0, w[0].1, w[0].2, w[1].0, w[1].1
+            ))
+        } else {
+            None
+        };
+        if let Some(message) = problem {
+            return Err(Error::invalid(&w[1].2, "run_start", message));
+        }
+    }
+    match (ranges.first(), ranges.last()) {
+        (Some(a), Some(b)) => Ok(a.0..b.1),
+        _ => Err(Error::invalid(
+            "command line",
+            "DIR",
+            "merge needs at least one study directory",
+        )),
+    }
 }
 
 /// Merges shard directories into the report the unsharded study gives. The studies must
@@ -61,35 +114,17 @@ pub fn merge_dirs(dirs: &[PathBuf]) -> Result<(StudyReport, Engagement)> {
             return Err(differ("crate_version"));
         }
     }
-    let mut ranges: Vec<(u64, u64, String)> = files
+    let ranges: Vec<(u64, u64, String)> = files
         .iter()
         .map(|(f, p)| (f.run_start, f.run_end, p.display().to_string()))
         .collect();
-    ranges.sort();
-    for w in ranges.windows(2) {
-        let problem = if w[1].0 < w[0].1 {
-            Some(format!(
-                "runs {}..{} overlap runs {}..{} of {}",
-                w[1].0, w[1].1, w[0].0, w[0].1, w[0].2
-            ))
-        } else if w[1].0 > w[0].1 {
-            Some(format!(
-                "runs {}..{} of {} and {}..{} leave a gap",
-                w[0].0, w[0].1, w[0].2, w[1].0, w[1].1
-            ))
-        } else {
-            None
-        };
-        if let Some(message) = problem {
-            return Err(Error::invalid(&w[1].2, "run_start", message));
-        }
-    }
+    let runs = contiguous_runs(ranges)?;
     let mut scenario = first.scenario.clone();
     scenario.source.name = name0.clone();
     scenario.validate()?;
     let e = Engagement::from_scenario(&scenario)?;
     let mut spec = first.spec(&name0)?;
-    spec.runs = ranges[0].0..ranges[ranges.len() - 1].1;
+    spec.runs = runs;
     let mut total = StudyAccum::new(spec.pairs().len(), e.samples());
     for (f, p) in &files {
         let a = f.accum(&p.display().to_string(), e.samples())?;
