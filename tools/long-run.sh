@@ -6,8 +6,8 @@
 # `towed-tma merge` into one study per scenario. Any failure other than counted track losses
 # (an error exit, a panic, a NaN in the table) stops it with exit 1; filter runs that failed
 # numerically are counted as lost tracks by the study itself and reported (runs_failed).
-# A line-array scenario runs unsharded (`mc --shard` refuses it) with the trackers that run
-# on cones and the four array-pose models.
+# A line-array scenario runs the same way (sharded and merged) with every tracker (all run
+# on cones) and the four array-pose models.
 # Usage: tools/long-run.sh BINARY OUTDIR [RUNS] [SHARDS] [SCENARIO...]
 # (SCENARIO: `embedded` or a name under scenarios/ without .toml; default all of them.
 # scenarios/paper.toml is the embedded default itself, so it is run once, as `embedded`.)
@@ -31,33 +31,16 @@ for sc in embedded "$ROOT"/scenarios/*.toml; do
     arg=(); [ "$sc" = embedded ] || arg=(--scenario "$sc")
     dirs=()
     t0=$(date +%s)
+    extra=()
     if [ "$sc" != embedded ] && grep -qE '^measurement *= *"line_array"' "$sc"; then
-        # A line-array study: every tracker (all run on cones), every array-pose model,
-        # unsharded (its resolution quantiles need every run's record).
-        d="$OUT/$name"
-        cf="$FILTERS"
-        if [ ! -f "$d/summary.csv" ]; then
-            if ! "$BIN" mc "${arg[@]}" --runs "$RUNS" --filters "$cf" \
-                --sensors ship,wake,cable,compass --threads 1 --quiet --out "$d" \
-                > "$OUT/$name.txt" 2> "$d.err"; then
-                echo "$(date -u +%FT%TZ) FAIL $name (see $d.err)" | tee -a "$LOG"
-                exit 1
-            fi
-        fi
-        if grep -qiE 'nan|inf' "$OUT/$name.txt" "$d/summary.csv"; then
-            echo "$(date -u +%FT%TZ) FAIL $name: NaN or inf in the table" | tee -a "$LOG"; exit 1
-        fi
-        failed=$(awk -F, 'NR == 1 { for (k = 1; k <= NF; k++) if ($k == "runs_failed") c = k; next }
-            { s += $c } END { print s + 0 }' "$d/summary.csv")
-        echo "$(date -u +%FT%TZ) $name done: $RUNS runs in $(( $(date +%s) - t0 )) s, $failed numerically failed filter runs (counted as lost tracks) (table: $OUT/$name.txt)" | tee -a "$LOG"
-        continue
+        extra=(--sensors ship,wake,cable,compass)        # a line-array study: every model
     fi
     for i in $(seq 1 "$SHARDS"); do
         d="$OUT/$name-shard-$i"; dirs+=("$d")
         if [ -f "$d/summary.csv" ]; then continue; fi   # resumable
         s=$(date +%s)
         if ! "$BIN" mc "${arg[@]}" --runs "$RUNS" --shard "$i/$SHARDS" --filters "$FILTERS" \
-            --threads 1 --quiet --out "$d" > "$d.txt" 2> "$d.err"; then
+            "${extra[@]}" --threads 1 --quiet --out "$d" > "$d.txt" 2> "$d.err"; then
             echo "$(date -u +%FT%TZ) FAIL $name shard $i/$SHARDS (see $d.err)" | tee -a "$LOG"
             exit 1
         fi

@@ -23,6 +23,11 @@
 //! two pairs A and B, the sums of `d = e_A^2 - e_B^2` and `d^2` over all runs, with `e` the
 //! final position error capped at the track-loss threshold (a lost or failed track counts as
 //! the threshold).
+//!
+//! The line-array study ([`cones`]) keeps exact sums the same way (counts, a histogram of
+//! the resolution times, fixed-point sums per sample and per two pairs), so it too is the
+//! same bits for any thread count and shards and merges exactly; its `study.toml` says
+//! `study = "line-array"`, and the merges refuse to mix the two kinds.
 
 pub mod accum;
 mod closed_loop;

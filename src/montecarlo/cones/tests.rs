@@ -1,6 +1,7 @@
 //! Unit tests of the line-array study's sums: the histogram quantile against the sorted
 //! definition, and the fold's exact merging.
 
+use super::run::{ConeRun, Ran, fold, representable};
 use super::*;
 use rand::{RngExt, SeedableRng};
 
@@ -67,6 +68,10 @@ fn the_histogram_quantile_is_the_sorted_nearest_rank() {
     assert_eq!(histogram_quantile(&[0, 3, 0, 1], 0.75), Some(1));
 }
 
+/// One pair's draw in a run: final error, final posterior, kind (0 failed, 1 lost at 1/2,
+/// 2 kept, 3 lost), resolution sample.
+type Draw = (f64, f64, u8, Option<usize>);
+
 fn run(capped: f64, p_end: f64, kept: bool, resolved: Option<usize>) -> ConeRun {
     ConeRun {
         ran: Some(Ran {
@@ -97,7 +102,7 @@ fn folds_merge_exactly_in_any_grouping() {
     };
     let times = [0.0, 60.0, 120.0];
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-    let runs: Vec<Vec<(f64, f64, u8, Option<usize>)>> = (0..40)
+    let runs: Vec<Vec<Draw>> = (0..40)
         .map(|_| {
             (0..2)
                 .map(|_| {
@@ -110,7 +115,7 @@ fn folds_merge_exactly_in_any_grouping() {
                 .collect()
         })
         .collect();
-    let make = |r: &Vec<(f64, f64, u8, Option<usize>)>| -> Vec<ConeRun> {
+    let make = |r: &Vec<Draw>| -> Vec<ConeRun> {
         r.iter()
             .map(|&(e, p, kind, res)| match kind {
                 0 => failed(1000.0),
@@ -157,7 +162,7 @@ fn folds_merge_exactly_in_any_grouping() {
         .iter()
         .zip(0..)
         .map(|(r, _)| {
-            let c = |x: &(f64, f64, u8, Option<usize>)| if x.2 < 2 { 1000.0 } else { x.0 };
+            let c = |x: &Draw| if x.2 < 2 { 1000.0 } else { x.0 };
             c(&r[0]).powi(2) - c(&r[1]).powi(2)
         })
         .sum::<f64>()
