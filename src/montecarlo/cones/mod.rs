@@ -2,7 +2,7 @@
 //! array-pose model, with the left/right resolution statistics (docs/tracking.md, *Towed
 //! line arrays*).
 //!
-//! Run `i` draws exactly what run `i` of the bearing study draws ([`Engagement::draw_run`]);
+//! Run `i` draws exactly what run `i` of the bearing study draws ([`Engagement::draw_run`](crate::engagement::Engagement::draw_run));
 //! its cones use the same normals.
 //!
 //! Per pair: the fraction of runs whose posterior of the true side at the end is `> 0.5`
