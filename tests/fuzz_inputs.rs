@@ -376,6 +376,57 @@ fn merge_inputs_never_panic() {
     fails.assert_none("merge_inputs_never_panic", n, t0);
 }
 
+/// `merge`'s inputs for a line-array study: a shard's `study.toml` mutated, merged with the
+/// other shard as `merge` does (the limit check first): a typed error or finite outputs.
+#[test]
+fn line_array_merge_inputs_never_panic() {
+    use towed_tma::montecarlo::cones::{self, ConeStudySpec};
+    let t0 = Instant::now();
+    let mut rng = ChaCha8Rng::seed_from_u64(10);
+    let mut fails = Failures::default();
+    let dir = tempfile::tempdir().unwrap();
+    let sc = Scenario::from_path(Path::new("scenarios/paper-line-array.toml")).unwrap();
+    let e = Engagement::from_scenario(&sc).unwrap();
+    let mut dirs = Vec::new();
+    for (k, runs) in [0..2u64, 2..4].into_iter().enumerate() {
+        let spec = ConeStudySpec {
+            seed: 1,
+            runs,
+            filters: vec!["ekf".into()],
+            models: vec![ArrayPoseModel::Cable, ArrayPoseModel::Ship],
+        };
+        let s = cones::run_cone_study(&e, &spec).unwrap();
+        let d = dir.path().join(format!("shard{k}"));
+        cones::write_cone_outputs(&d, &s, &sc).unwrap();
+        dirs.push(d);
+    }
+    let path = dirs[0].join("study.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut cases = sample(toml_cases(&text), 300, &mut rng);
+    cases.extend(byte_cases(text.as_bytes(), 20, &mut rng));
+    let n = cases.len();
+    for c in cases {
+        std::fs::write(&path, &c.bytes).unwrap();
+        fails.run(&format!("study.toml: {}", c.what), || {
+            for d in &dirs {
+                let Some((f, _)) = typed(cones::read_cone_study(d))? else {
+                    return Ok(());
+                };
+                if limits::check(&f.scenario.engagement_work(), false).is_err() {
+                    return Ok(());
+                }
+            }
+            if let Some((s, _)) = typed(cones::merge_cone_dirs(&dirs))? {
+                finite("merged table", &cones::cone_summary_table(&s))?;
+                finite("merged summary.csv", &cones::cone_study_summary_csv(&s))?;
+                finite("merged p_true", &cones::cone_p_true_csv(&s))?;
+            }
+            Ok(())
+        });
+    }
+    fails.assert_none("line_array_merge_inputs_never_panic", n, t0);
+}
+
 // Regression tests: the failing cases the harness found, shrunk and named.
 
 /// Found by `csv_readers_never_panic` (bearings+sensor.csv, a sensor_x_m of 1e308): the

@@ -272,6 +272,16 @@ impl ConeStudyFile {
                 p.nees_kept.push(fixed(b, "sums")?);
                 p.p_true.push(c.parse().map_err(|_| bad(field("sums")))?);
             }
+            // Sums of squares, NEES and probabilities are never negative (the square roots of
+            // their means would be NaN).
+            let negative = |v: &[super::ErrSum]| v.iter().any(|x| x.0 < 0);
+            if negative(&p.sq_pos_kept)
+                || negative(&p.nees_kept)
+                || p.p_true.iter().any(|x| x.0 < 0)
+                || negative(&[p.final_sq_kept, p.final_quad_kept])
+            {
+                return Err(bad(field("sums")));
+            }
         }
         for (i, (p, row)) in s.paired_sums.iter_mut().zip(&sums.paired).enumerate() {
             let bad = || bad(format!("sums.paired[{i}]"));
@@ -285,9 +295,10 @@ impl ConeStudyFile {
                 a_only_lost: count(a)?,
                 b_only_lost: count(b)?,
             };
-            if p.a_only_lost
-                .checked_add(p.b_only_lost)
-                .is_none_or(|x| x > sums.runs)
+            if p.d2.0 < 0
+                || p.a_only_lost
+                    .checked_add(p.b_only_lost)
+                    .is_none_or(|x| x > sums.runs)
             {
                 return Err(bad());
             }
@@ -361,6 +372,7 @@ pub fn merge_cone_dirs(dirs: &[PathBuf]) -> Result<(ConeStudy, Scenario)> {
     scenario.validate()?;
     let e = Engagement::from_scenario(&scenario)?;
     e.line_array_setup()?;
+    super::run::check_sums_fit(e.loss.threshold_m, runs.end - runs.start)?;
     let mut total = first.study(&name0, &e)?;
     for (f, p) in rest {
         total.merge(&f.study(&p.display().to_string(), &e)?);

@@ -26,6 +26,13 @@
 //! ([`ConeStudy::merge`], `towed-tma merge`) gives the same bits; memory is
 //! O(pairs^2 + pairs x samples), flat in the number of runs.
 //!
+//! The fraction bits are the bearing study's for the same magnitudes: 40 for squared
+//! errors, NEES, `e^2`, `e^4` and `d`, `d^2` (rounding 4.5e-13 m^2 per value against errors
+//! of tens of metres and more, i.e. below 1e-15 relative; a squared error of 1e10 m^2 is
+//! 2^73 at this scale, leaving 2^54 runs of headroom, and `e^4`, `d^2 <= L^4` with the
+//! threshold `L` are checked to fit for the study's runs, [`check_sums_fit`]); 80 for
+//! the posteriors, which lie in `[0, 1]` ([`ProbSum`]: 2^47 runs of headroom).
+//!
 //! The statistics that used two passes over the runs use the one-pass forms of these sums:
 //! the variance of `n` values `x` is `(sum x^2 - n m^2) / (n - 1)` with `m = sum x / n`
 //! (clamped at 0 against rounding), for the squared final errors of
@@ -47,7 +54,7 @@ pub use self::output::{
     CONE_SUMMARY_COLUMNS, cone_p_true_csv, cone_study_summary_csv, cone_summary_csv,
     cone_summary_table, write_cone_study,
 };
-pub use self::run::{CONE_BLOCK, run_cone_study, run_cone_study_progress};
+pub use self::run::{CONE_BLOCK, check_sums_fit, run_cone_study, run_cone_study_progress};
 
 use std::ops::Range;
 

@@ -8,6 +8,27 @@ use crate::engagement::Engagement;
 use crate::error::{Error, Result};
 use crate::montecarlo::{ErrSum, ProbSum};
 
+/// Refuses a study of `runs` runs whose track-loss threshold `L` is too large for the
+/// exact sums: the largest per-run terms bounded by `L` are `e^4 <= L^4` and
+/// `d^2 <= L^4` (m^4), summed at 2^-40 in an `i128`, so `runs x L^4 x 2^40` must stay
+/// below 2^126 (at the shipped 1 km, 2^46 runs; 100,000 runs allow `L` up to about
+/// 170 km). Errors above `L` in kept runs' earlier samples are refused per value instead
+/// (the run counts as failed).
+pub fn check_sums_fit(threshold_m: f64, runs: u64) -> Result<()> {
+    let total = runs.max(1) as f64 * threshold_m.powi(4) * 2f64.powi(40);
+    if total.is_finite() && total < 2f64.powi(126) {
+        return Ok(());
+    }
+    Err(Error::invalid(
+        "scenario",
+        "tracker.track_loss_m",
+        format!(
+            "{threshold_m} m is too large for the exact sums of a line-array study of {runs} \
+             runs (runs x track_loss_m^4 must stay below 2^86 m^4)"
+        ),
+    ))
+}
+
 /// Runs a line-array study on `engagement` (a line-array scenario's).
 pub fn run_cone_study(engagement: &Engagement, spec: &ConeStudySpec) -> Result<ConeStudy> {
     run_cone_study_progress(engagement, spec, &|_| {})
@@ -114,8 +135,8 @@ pub(super) fn fold(acc: &mut ConeStudy, run: Vec<ConeRun>) {
 ///
 /// A run whose posterior or kept-track statistics cannot be summed exactly (not finite, or
 /// beyond [`FixedSum::quantize`](crate::montecarlo::FixedSum::quantize)'s range) counts as failed: deterministic, never a NaN. A
-/// scenario whose track-loss threshold `L` is too large for `L^4` in the sums (about 185
-/// km) is refused.
+/// study whose sums of `L^4` (the track-loss threshold `L`) could overflow is refused
+/// ([`check_sums_fit`]).
 pub fn run_cone_study_progress(
     engagement: &Engagement,
     spec: &ConeStudySpec,
@@ -135,16 +156,7 @@ pub fn run_cone_study_progress(
         }
     }
     let threshold = engagement.loss.threshold_m;
-    if ErrSum::quantize(threshold.powi(4)).is_none() {
-        return Err(Error::invalid(
-            "scenario",
-            "tracker.track_loss_m",
-            format!(
-                "{threshold} m is too large for the line-array study's exact sums of squared \
-                 errors (at most about 185 km)"
-            ),
-        ));
-    }
+    check_sums_fit(threshold, spec.runs.end.saturating_sub(spec.runs.start))?;
     let one_run = |run: u64| -> Result<Vec<ConeRun>> {
         let draw = engagement.draw_run(spec.seed, run)?;
         let mut out = Vec::new();

@@ -192,3 +192,16 @@ fn unrepresentable_runs_are_not_representable() {
     ran.resolved_from = Some(3);
     assert!(!representable(ran, 10.0));
 }
+
+/// The threshold check: the shipped 1 km fits any plausible study; a threshold whose
+/// fourth power summed over the runs could overflow the `i128` is refused, naming the key.
+#[test]
+fn the_sums_fit_check_refuses_thresholds_that_could_overflow() {
+    assert!(check_sums_fit(1000.0, 100_000).is_ok());
+    assert!(check_sums_fit(1000.0, 1 << 45).is_ok());
+    assert!(check_sums_fit(1000.0, 1 << 47).is_err());
+    assert!(check_sums_fit(150e3, 100_000).is_ok());
+    let e = check_sums_fit(200e3, 100_000).unwrap_err().to_string();
+    assert!(e.contains("tracker.track_loss_m"), "{e}");
+    assert!(check_sums_fit(f64::INFINITY, 1).is_err());
+}
