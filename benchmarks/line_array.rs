@@ -7,6 +7,10 @@
 //! - `*_single_30_samples`: the same filter on the same cones with the side known, each
 //!   cone turned into the bearing on the target's side (with the law's sd at the cone), by
 //!   the bearing filter (`run_bearings_into`); the baseline.
+//! - `*_single_from_cones_30_samples`: the same as `*_single_30_samples`, with each cone
+//!   turned into its bearing and noise inside the timed loop (the law's `sd` at the cone
+//!   and `psi +- beta` on the known side, per sample, as the two-sided run builds its cone
+//!   model per sample; `*_single_30_samples` gets them built once, outside the loop).
 //! - `*_one_side_cones_30_samples`: one filter on the cone model itself, started on the
 //!   known side (what the cone model costs over the bearing one).
 //! - `*_two_sided_30_samples`: the two-hypothesis bank (`run_two_sided`).
@@ -24,7 +28,7 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 use towed_tma::tracking::ambiguity::{SidePoint, run_two_sided};
 use towed_tma::tracking::{
-    Ekf, Filter, ParticleFilter, PfConfig, RunStream, SigmaPointKf, TrackContext, TrackPoint,
+    BearingMeasurement, Ekf, Filter, ParticleFilter, PfConfig, RunStream, SigmaPointKf, TrackContext, TrackPoint,
     Tracker, run_bearings_into, run_from_into, run_pf_cones, run_tracker_into,
 };
 
@@ -37,7 +41,7 @@ mod hull_run;
 use hull_run::hull_run;
 #[path = "common/line_array_run.rs"]
 mod line_array_run;
-use line_array_run::{cone_measurements, cones, known_side_bearings};
+use line_array_run::{bearings_on_side, cone_measurements, cones, known_side_bearings, known_sides};
 
 fn pair<F: Filter>(c: &mut Criterion, name: &str, filter: &F) {
     let run = hull_run();
@@ -51,6 +55,22 @@ fn pair<F: Filter>(c: &mut Criterion, name: &str, filter: &F) {
                 &run.motion,
                 black_box(&run.prior),
                 black_box(&bearings),
+                &mut single,
+            )
+            .unwrap();
+            black_box(single.last().copied())
+        })
+    });
+    let sides = known_sides(&run, &obs);
+    let mut converted: Vec<BearingMeasurement> = Vec::with_capacity(30);
+    c.bench_function(&format!("{name}_single_from_cones_30_samples"), |b| {
+        b.iter(|| {
+            bearings_on_side(black_box(&obs), &noise, &sides, &mut converted);
+            run_bearings_into(
+                black_box(filter),
+                &run.motion,
+                black_box(&run.prior),
+                &converted,
                 &mut single,
             )
             .unwrap();

@@ -7,7 +7,8 @@
 //! ```
 //!
 //! Arguments: the filter (`ekf` or `ukf`), the run (`single`: the bearing filter on the
-//! cones turned into bearings on the known side, the benchmark's baseline; `hull`: the
+//! cones turned into bearings on the known side, the benchmark's baseline; `convert`: the
+//! same with the cones turned into bearings inside each run; `hull`: the
 //! bearing filter on the hull run's own bearings, the baseline before; `one`: one filter on
 //! the cone model started on the known side; `two`: the two-hypothesis bank on the cones)
 //! and the number of runs. It
@@ -42,10 +43,17 @@ fn run<F: Filter>(filter: &F, which: &str, n: usize) -> u64 {
     let measured = line_array_run::cone_measurements(&obs, &noise);
     let b0 = &bearings[0];
     let initial = run.prior.initiate(b0.value[0], &b0.model.sensor).unwrap();
+    let sides = line_array_run::known_sides(&run, &obs);
+    let mut converted = Vec::with_capacity(obs.len());
     for _ in 0..n {
         match which {
             "single" => {
                 run_bearings_into(filter, &run.motion, &run.prior, &bearings, &mut single).unwrap();
+            }
+            "convert" => {
+                line_array_run::bearings_on_side(&obs, &noise, &sides, &mut converted);
+                run_bearings_into(filter, &run.motion, &run.prior, &converted, &mut single)
+                    .unwrap();
             }
             "hull" => {
                 run_bearings_into(filter, &run.motion, &run.prior, &run.bearings, &mut single)
@@ -66,7 +74,7 @@ fn run<F: Filter>(filter: &F, which: &str, n: usize) -> u64 {
             "two" => {
                 run_two_sided(filter, &run.motion, &run.prior, &noise, &obs, &mut two).unwrap();
             }
-            other => panic!("unknown run {other} (single, hull, one, two)"),
+            other => panic!("unknown run {other} (single, convert, hull, one, two)"),
         }
     }
     for p in &single {

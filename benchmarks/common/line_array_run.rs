@@ -74,17 +74,38 @@ pub fn known_side_bearings(
     obs: &[ConeObservation],
     noise: &ConeNoise,
 ) -> Vec<BearingMeasurement> {
+    let mut out = Vec::with_capacity(obs.len());
+    bearings_on_side(obs, noise, &known_sides(run, obs), &mut out);
+    out
+}
+
+/// The side each cone's target is on (from the truth).
+pub fn known_sides(run: &HullRun, obs: &[ConeObservation]) -> Vec<Side> {
     obs.iter()
         .zip(&run.truth)
         .map(|(o, x)| {
-            let beta = o.cone.unwrap();
             let los = Vector2::new(x[0], x[1]) - o.pose.position;
-            let side = Side::of(&towed_tma::sensor::array_axis(&o.pose), &los).unwrap();
-            BearingModel::new(o.pose.position, noise.sd_at(beta))
-                .unwrap()
-                .measurement(o.t_s, units::wrap_pi(o.pose.heading + side.sign() * beta))
+            Side::of(&towed_tma::sensor::array_axis(&o.pose), &los).unwrap()
         })
         .collect()
+}
+
+/// [`known_side_bearings`] from the sides given, into `out` (cleared first): per cone the
+/// law's standard deviation at it and the bearing `psi + beta` (port) or `psi - beta`
+/// (starboard); the same bearings and models, bit for bit.
+pub fn bearings_on_side(
+    obs: &[ConeObservation],
+    noise: &ConeNoise,
+    sides: &[Side],
+    out: &mut Vec<BearingMeasurement>,
+) {
+    out.clear();
+    out.extend(obs.iter().zip(sides).map(|(o, side)| {
+        let beta = o.cone.unwrap();
+        BearingModel::new(o.pose.position, noise.sd_at(beta))
+            .unwrap()
+            .measurement(o.t_s, units::wrap_pi(o.pose.heading + side.sign() * beta))
+    }));
 }
 
 /// The cones as measurements of the cone model (east-north frame), for one filter started
