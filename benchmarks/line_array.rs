@@ -28,8 +28,9 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 use towed_tma::tracking::ambiguity::{SidePoint, run_two_sided};
 use towed_tma::tracking::{
-    BearingMeasurement, Ekf, Filter, ParticleFilter, PfConfig, RunStream, SigmaPointKf, TrackContext, TrackPoint,
-    Tracker, run_bearings_into, run_from_into, run_pf_cones, run_tracker_into,
+    BearingMeasurement, Ekf, Filter, ParticleFilter, PfConfig, RunStream, SigmaPointKf,
+    TrackContext, TrackPoint, Tracker, run_bearings_into, run_from_into, run_pf_cones,
+    run_tracker_into,
 };
 
 #[path = "common/cpu_time.rs"]
@@ -41,7 +42,9 @@ mod hull_run;
 use hull_run::hull_run;
 #[path = "common/line_array_run.rs"]
 mod line_array_run;
-use line_array_run::{bearings_on_side, cone_measurements, cones, known_side_bearings, known_sides};
+use line_array_run::{
+    bearings_on_side, cone_measurements, cones, known_side_bearings, known_sides,
+};
 
 fn pair<F: Filter>(c: &mut Criterion, name: &str, filter: &F) {
     let run = hull_run();
