@@ -214,6 +214,16 @@ fn merges_of_shards_that_do_not_belong_together_are_refused() {
         &p("edited"),
         "sums.pairs[0].runs",
     );
+    // A negative sum of squares (its RMSE would be the root of a negative number).
+    let i = t.find("final_sq = \"").unwrap() + "final_sq = \"".len();
+    let edited = format!("{}-{}", &t[..i], &t[i..]);
+    std::fs::write(p("edited").join("study.toml"), edited).unwrap();
+    refused(
+        &[s1.clone(), p("edited"), s3.clone()],
+        &out,
+        &p("edited"),
+        "sums.pairs[0].sums",
+    );
     // A line-array shard is not a bearing study for the bearing readers either.
     let e = towed_tma::montecarlo::read_study(&s1)
         .unwrap_err()
