@@ -8,6 +8,7 @@
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_6, PI};
 
 mod batch;
+pub mod lanes;
 pub use batch::{atan2_many, atan2_many_portable};
 
 /// `(sin x, cos x)` for the hot loop: reduction by multiples of pi/2 with a two-part

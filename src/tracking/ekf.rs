@@ -3,8 +3,11 @@
 use nalgebra::SVector;
 
 use crate::error::{Error, Result};
+use crate::fastmath::lanes::Best;
 
 use super::filter::{Filter, Innovation, Update};
+use super::line_array::LineArrayModel;
+use super::ncv::NearlyConstantVelocity;
 use super::models::{MeasurementModel, MotionModel};
 use super::state::{GaussianState, all_finite, check_spd, cholesky, mul, mul_t, symmetrise};
 
@@ -51,6 +54,19 @@ impl Filter for Ekf {
     /// True: see [`Filter::mirror_exact`].
     fn mirror_exact(&self) -> bool {
         true
+    }
+
+    /// The two-lane kernel of [`super::ekf_pair`] (SSE2 on x86-64, portable elsewhere).
+    #[inline]
+    fn step_cone_pair(
+        &self,
+        states: &mut [GaussianState; 2],
+        motion: &NearlyConstantVelocity,
+        dt: f64,
+        z: f64,
+        model: &LineArrayModel,
+    ) -> Option<[Innovation<1>; 2]> {
+        super::ekf_pair::step_pair::<Best>(states, motion, dt, z, model)
     }
 
     #[inline]

@@ -4,7 +4,9 @@ use nalgebra::{SMatrix, SVector};
 
 use crate::error::Result;
 
+use super::line_array::LineArrayModel;
 use super::models::{MeasurementModel, MotionModel};
+use super::ncv::NearlyConstantVelocity;
 use super::state::GaussianState;
 
 /// The innovation of one update: `nu = residual(z, z_hat)`, its covariance `S`, and the
@@ -76,6 +78,28 @@ pub trait Filter: Send + Sync {
     /// filter with this property that is the full computation's bits (tested).
     fn mirror_exact(&self) -> bool {
         false
+    }
+
+    /// The two steps ([`Filter::predict`] with `motion` over `dt`, then [`Filter::update`]
+    /// with the cone `z` of `model`) of the two hypotheses of a line-array tracker,
+    /// computed together where the filter has a kernel for it: the posteriors written
+    /// into `states` and the two innovations returned, bit for bit those of the two steps
+    /// run one by one. `None`, with `states` untouched, when the filter has no such kernel
+    /// (the default) or a step would fail; the caller then runs the steps one by one (and
+    /// reports their errors). Used by [`crate::tracking::ambiguity::run_two_sided`] after
+    /// a turn; [`crate::tracking::Ekf`] has such a kernel (two SIMD lanes, each the scalar
+    /// filter's operations in its order).
+    #[inline]
+    fn step_cone_pair(
+        &self,
+        states: &mut [GaussianState; 2],
+        motion: &NearlyConstantVelocity,
+        dt: f64,
+        z: f64,
+        model: &LineArrayModel,
+    ) -> Option<[Innovation<1>; 2]> {
+        let _ = (states, motion, dt, z, model);
+        None
     }
 
     /// [`Filter::predict`] then [`Filter::update`].

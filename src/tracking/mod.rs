@@ -69,6 +69,7 @@ pub mod ambiguity;
 pub mod bank;
 mod bearing;
 mod ekf;
+mod ekf_pair;
 mod filter;
 pub mod gsckf;
 mod init;

@@ -82,7 +82,23 @@ pub(super) fn run_pair_with<F: Filter>(
         // the shortcut (which makes it so); off the first axis it stops for good.
         mirrored = mirrored && pose.heading == 0.0 && pose.position.y == 0.0;
         let mut last_err = None;
+        // Two live sides off the mirror on a cone: the filter's two-lane step where it has
+        // one (the same bits as the two steps below), else (or when a step would fail) the
+        // steps one by one.
+        let paired = match (o.cone, &model) {
+            (Some(z), Some(m)) if !mirrored && log_w[0].is_finite() && log_w[1].is_finite() => {
+                filter.step_cone_pair(&mut states, motion, dt, z, m)
+            }
+            _ => None,
+        };
         let mut i = 0;
+        if let Some(inn) = paired {
+            for (s, inn) in inn.iter().enumerate() {
+                log_w[s] += log_likelihood(inn);
+                innovations[s] = Some(*inn);
+            }
+            i = 2;
+        }
         while i < 2 {
             if !log_w[i].is_finite() {
                 i += 1;
