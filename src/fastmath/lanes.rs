@@ -33,6 +33,8 @@ pub trait Lanes:
     fn new(a: f64, b: f64) -> Self;
     /// `[lane 0, lane 1]`.
     fn to_array(self) -> [f64; 2];
+    /// Lane 0 written to `lane0`, lane 1 to `lane1`.
+    fn store(self, lane0: &mut f64, lane1: &mut f64);
     /// `sqrt` per lane (correctly rounded, as `f64::sqrt`).
     fn sqrt(self) -> Self;
     /// `|x|` per lane (the sign bit cleared, as `f64::abs`).
@@ -127,6 +129,11 @@ impl Lanes for F2 {
     #[inline(always)]
     fn to_array(self) -> [f64; 2] {
         self.0
+    }
+    #[inline(always)]
+    fn store(self, lane0: &mut f64, lane1: &mut f64) {
+        *lane0 = self.0[0];
+        *lane1 = self.0[1];
     }
     #[inline(always)]
     fn sqrt(self) -> F2 {

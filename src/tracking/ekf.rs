@@ -3,7 +3,6 @@
 use nalgebra::SVector;
 
 use crate::error::{Error, Result};
-use crate::fastmath::lanes::Best;
 
 use super::filter::{Filter, Innovation, Update};
 use super::line_array::LineArrayModel;
@@ -56,7 +55,8 @@ impl Filter for Ekf {
         true
     }
 
-    /// The two-lane kernel of [`super::ekf_pair`] (SSE2 on x86-64, portable elsewhere).
+    /// The two-lane kernel of [`super::ekf_pair`] (SSE2 lanes on x86-64, in AVX encoding where
+    /// the processor has it; portable lanes elsewhere).
     #[inline]
     fn step_cone_pair(
         &self,
@@ -66,7 +66,7 @@ impl Filter for Ekf {
         z: f64,
         model: &LineArrayModel,
     ) -> Option<[Innovation<1>; 2]> {
-        super::ekf_pair::step_pair::<Best>(states, motion, dt, z, model)
+        super::ekf_pair::step_pair_best(states, motion, dt, z, model)
     }
 
     #[inline]

@@ -40,7 +40,9 @@
 
 use nalgebra::{Matrix1, Vector1};
 
-use crate::fastmath::lanes::{LaneMask, Lanes, atan2_lanes};
+#[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+use crate::fastmath::lanes::F2Sse2;
+use crate::fastmath::lanes::{Best, LaneMask, Lanes, atan2_lanes};
 
 use super::filter::Innovation;
 use super::line_array::LineArrayModel;
@@ -143,13 +145,12 @@ pub(crate) fn step_pair<L: Lanes>(
     let r = L::splat(model.sd_rad * model.sd_rad);
 
     // Update: P H^T, S, K, the mean, the Joseph form.
-    let pht: [L; 4] = std::array::from_fn(|i| {
-        let mut s = zero;
+    let mut pht = [zero; 4];
+    for i in 0..4 {
         for k in 0..4 {
-            s = s + p[i][k] * h[k];
+            pht[i] = pht[i] + p[i][k] * h[k];
         }
-        s
-    });
+    }
     let mut hph = zero;
     for k in 0..4 {
         hph = hph + h[k] * pht[k];
@@ -160,20 +161,19 @@ pub(crate) fn step_pair<L: Lanes>(
     let sinv = L::splat(1.0) / s;
     let k: [L; 4] = pht.map(|v| v * sinv);
     let nis = nu * nu * sinv;
-    let mean: [L; 4] = std::array::from_fn(|i| x[i] + (zero + k[i] * nu));
+    let mean = [0, 1, 2, 3].map(|i| x[i] + (zero + k[i] * nu));
     let mut ap = [[zero; 4]; 4];
     for i in 0..4 {
         for j in 0..4 {
             ap[i][j] = p[i][j] - (zero + k[i] * pht[j]);
         }
     }
-    let aph: [L; 4] = std::array::from_fn(|i| {
-        let mut s = zero;
+    let mut aph = [zero; 4];
+    for i in 0..4 {
         for c in 0..4 {
-            s = s + ap[i][c] * h[c];
+            aph[i] = aph[i] + ap[i][c] * h[c];
         }
-        s
-    });
+    }
     let kr: [L; 4] = k.map(|v| zero + v * r);
     let sum = |i: usize, j: usize| {
         (ap[i][j] - (zero + aph[i] * k[j])) + (zero + kr[i] * k[j])
@@ -195,27 +195,56 @@ pub(crate) fn step_pair<L: Lanes>(
         return None;
     }
 
-    let (mean, cov, nu, s, nis) = (
-        mean.map(L::to_array),
-        cov.map(|row| row.map(L::to_array)),
-        nu.to_array(),
-        s.to_array(),
-        nis.to_array(),
-    );
-    Some(std::array::from_fn(|l| {
-        let st = &mut states[l];
-        for i in 0..4 {
-            st.mean[i] = mean[i][l];
-            for j in 0..4 {
-                st.cov[(i, j)] = cov[i][j][l];
-            }
+    let [a, b] = states;
+    for i in 0..4 {
+        mean[i].store(&mut a.mean[i], &mut b.mean[i]);
+        for j in 0..4 {
+            cov[i][j].store(&mut a.cov[(i, j)], &mut b.cov[(i, j)]);
         }
-        Innovation {
-            value: Vector1::new(nu[l]),
-            cov: Matrix1::new(s[l]),
-            nis: nis[l],
-        }
-    }))
+    }
+    let (nu, s, nis) = (nu.to_array(), s.to_array(), nis.to_array());
+    let innovation = |l: usize| Innovation {
+        value: Vector1::new(nu[l]),
+        cov: Matrix1::new(s[l]),
+        nis: nis[l],
+    };
+    Some([innovation(0), innovation(1)])
+}
+
+/// [`step_pair`] in the target's best lanes: on x86-64 with AVX (detected at run time)
+/// the SSE2 lanes compiled with AVX's three-operand instruction forms (the same IEEE
+/// operations, without the register copies of the two-operand SSE2 forms), else
+/// [`Best`].
+#[inline]
+pub(crate) fn step_pair_best(
+    states: &mut [GaussianState; 2],
+    motion: &NearlyConstantVelocity,
+    dt: f64,
+    z: f64,
+    model: &LineArrayModel,
+) -> Option<[Innovation<1>; 2]> {
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: the processor supports AVX (checked just above).
+        return unsafe { step_pair_avx(states, motion, dt, z, model) };
+    }
+    step_pair::<Best>(states, motion, dt, z, model)
+}
+
+/// [`step_pair`] in [`F2Sse2`] lanes, compiled for AVX.
+///
+/// # Safety
+/// The processor must support AVX.
+#[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+#[target_feature(enable = "avx")]
+pub(crate) unsafe fn step_pair_avx(
+    states: &mut [GaussianState; 2],
+    motion: &NearlyConstantVelocity,
+    dt: f64,
+    z: f64,
+    model: &LineArrayModel,
+) -> Option<[Innovation<1>; 2]> {
+    step_pair::<F2Sse2>(states, motion, dt, z, model)
 }
 
 /// [`crate::tracking::state::is_spd`] per lane: every pivot `d_j` of the `L D L^T`

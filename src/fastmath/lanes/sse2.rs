@@ -7,14 +7,15 @@
 //! selects.
 //!
 //! SAFETY (every `unsafe` block of this file): the intrinsics called are SSE2 instructions
-//! on register values (no memory access), and this module is compiled only with
+//! on register values (no memory access, but for [`Lanes::store`]'s, through references),
+//! and this module is compiled only with
 //! `cfg(target_feature = "sse2")` (part of every x86-64 target's baseline), so the
 //! processor running the code has them.
 
 use std::arch::x86_64::{
     __m128d, _mm_add_pd, _mm_and_pd, _mm_andnot_pd, _mm_cmpeq_pd, _mm_cmple_pd, _mm_cmplt_pd,
     _mm_cvtsd_f64, _mm_div_pd, _mm_movemask_pd, _mm_mul_pd, _mm_or_pd, _mm_set1_pd,
-    _mm_setr_pd, _mm_sqrt_pd, _mm_sub_pd, _mm_unpackhi_pd, _mm_xor_pd,
+    _mm_setr_pd, _mm_sqrt_pd, _mm_storeh_pd, _mm_storel_pd, _mm_sub_pd, _mm_unpackhi_pd, _mm_xor_pd,
 };
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Not, Sub};
 
@@ -94,6 +95,15 @@ impl Lanes for F2Sse2 {
     fn to_array(self) -> [f64; 2] {
         // SAFETY: module docs.
         unsafe { [_mm_cvtsd_f64(self.0), _mm_cvtsd_f64(_mm_unpackhi_pd(self.0, self.0))] }
+    }
+    #[inline(always)]
+    fn store(self, lane0: &mut f64, lane1: &mut f64) {
+        // SAFETY: SSE2 (module docs); the two stores write one `f64` each through
+        // references, valid for writes.
+        unsafe {
+            _mm_storel_pd(lane0, self.0);
+            _mm_storeh_pd(lane1, self.0);
+        }
     }
     #[inline(always)]
     fn sqrt(self) -> F2Sse2 {

@@ -92,6 +92,9 @@ fn check_ops<L: Lanes>() {
             assert!(same(lane(sel), if p < q { p } else { q }));
             assert!(same(lane(L::splat(p)), p) && same(x.to_array()[l], p));
         }
+        let (mut s0, mut s1) = (0.0, 0.0);
+        x.store(&mut s0, &mut s1);
+        assert!(same(s0, a[0]) && same(s1, a[1]));
         let m = x.lt(y);
         assert_eq!(m.all(), a[0] < b[0] && a[1] < b[1]);
     }

@@ -212,6 +212,38 @@ fn best_kernel_is_two_scalar_steps_bit_for_bit() {
     run_cases::<Best>();
 }
 
+#[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+#[test]
+fn avx_kernel_is_two_scalar_steps_bit_for_bit() {
+    if !std::arch::is_x86_feature_detected!("avx") {
+        return;
+    }
+    let mut rng = StdRng::seed_from_u64(77);
+    let (mut computed, mut refused) = (0, 0);
+    for _ in 0..40_000 {
+        let (states, motion, dt, z, m) = random_case(&mut rng);
+        let mut got = states;
+        // SAFETY: AVX is available (checked above).
+        let inn = unsafe { step_pair_avx(&mut got, &motion, dt, z, &m) };
+        let mut want = states;
+        let want_inn = step_pair::<F2>(&mut want, &motion, dt, z, &m);
+        check::<F2>(states, &motion, dt, z, &m);
+        assert_eq!(inn.is_some(), want_inn.is_some());
+        for l in 0..2 {
+            assert_eq!(state_bits(&got[l]), state_bits(&want[l]));
+        }
+        if let (Some(a), Some(b)) = (inn, want_inn) {
+            computed += 1;
+            for l in 0..2 {
+                assert_eq!(innovation_bits(&a[l]), innovation_bits(&b[l]));
+            }
+        } else {
+            refused += 1;
+        }
+    }
+    assert!(computed > 20_000 && refused > 1_000, "{computed} {refused}");
+}
+
 #[test]
 fn the_ekfs_pair_step_is_the_kernel() {
     let mut rng = StdRng::seed_from_u64(5);
