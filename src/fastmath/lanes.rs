@@ -57,7 +57,9 @@ pub trait Lanes:
 }
 
 /// A per-lane boolean of [`Lanes`].
-pub trait LaneMask: Copy + BitAnd<Output = Self> + BitOr<Output = Self> + Not<Output = Self> {
+pub trait LaneMask:
+    Copy + BitAnd<Output = Self> + BitOr<Output = Self> + Not<Output = Self>
+{
     /// True if both lanes hold.
     fn all(self) -> bool;
     /// Bit `l` set where lane `l` holds.

@@ -6,8 +6,8 @@ use crate::error::{Error, Result};
 
 use super::filter::{Filter, Innovation, Update};
 use super::line_array::LineArrayModel;
-use super::ncv::NearlyConstantVelocity;
 use super::models::{MeasurementModel, MotionModel};
+use super::ncv::NearlyConstantVelocity;
 use super::state::{GaussianState, all_finite, check_spd, cholesky, mul, mul_t, symmetrise};
 
 /// The extended Kalman filter (Jazwinski 1970; Bar-Shalom, Li & Kirubarajan 2001,

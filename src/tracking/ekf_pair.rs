@@ -101,11 +101,11 @@ pub(crate) fn step_pair<L: Lanes>(
             p[j][i] = v;
         }
     }
-    // `check_finite` of the prediction: `sum v * 0` is zero exactly when all are finite.
-    let mut fin = zero;
-    for v in x.iter().chain(p.iter().flatten()) {
-        fin = fin + *v * zero;
-    }
+    // `check_finite` of the prediction (its upper triangle holds every value): a sum of
+    // `v * 0` is zero exactly when every `v` is finite (any order; a tree here).
+    let z4 = |v: [L; 4]| (v[0] * zero + v[1] * zero) + (v[2] * zero + v[3] * zero);
+    let fin = (z4(x) + z4(p[0]))
+        + (z4([p[1][1], p[1][2], p[1][3], p[2][2]]) + (p[2][3] * zero + p[3][3] * zero));
     let mut ok = fin.eq(zero);
 
     // The cone model at the predicted mean: the line of sight, its cross product with the
@@ -120,7 +120,11 @@ pub(crate) fn step_pair<L: Lanes>(
         x[1] - L::splat(model.sensor.y),
         L::splat(model.target_depth_m - model.sensor_depth_m),
     ];
-    let n = [ay * d[2] - az * d[1], az * d[0] - ax * d[2], ax * d[1] - ay * d[0]];
+    let n = [
+        ay * d[2] - az * d[1],
+        az * d[0] - ax * d[2],
+        ax * d[1] - ay * d[0],
+    ];
     let flat = n[0].eq(zero) & n[1].eq(zero);
     let nz = n[2].abs();
     let short = flat & L::splat(1e-150).le(nz) & nz.le(L::splat(1e150));
@@ -128,11 +132,13 @@ pub(crate) fn step_pair<L: Lanes>(
     // Jacobian: u = n / |n| (its horizontal shortcut), zero on the axis; H = 0 at d = 0.
     let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
     let horizontal = flat & nn.eq(nz);
-    let u = [0, 1, 2].map(|c| {
-        let exact = if c == 2 { n[2].signum() } else { n[c] };
-        let general = L::select(horizontal, exact, n[c] / nn);
-        L::select(nn.gt(zero), general, zero)
-    });
+    let positive = nn.gt(zero);
+    let unit = |exact: L, c: L| L::select(positive, L::select(horizontal, exact, c / nn), zero);
+    let u = [
+        unit(n[0], n[0]),
+        unit(n[1], n[1]),
+        unit(n[2].signum(), n[2]),
+    ];
     let at_sensor = r2.eq(zero);
     let h = [
         L::select(at_sensor, zero, (u[1] * d[2] - u[2] * d[1]) / r2),
@@ -159,9 +165,12 @@ pub(crate) fn step_pair<L: Lanes>(
     let s = (s1 + s1) * L::splat(0.5);
     ok = ok & s.gt(zero) & s.lt(inf);
     let sinv = L::splat(1.0) / s;
-    let k: [L; 4] = pht.map(|v| v * sinv);
+    let k = [pht[0] * sinv, pht[1] * sinv, pht[2] * sinv, pht[3] * sinv];
     let nis = nu * nu * sinv;
-    let mean = [0, 1, 2, 3].map(|i| x[i] + (zero + k[i] * nu));
+    let mut mean = x;
+    for i in 0..4 {
+        mean[i] = x[i] + (zero + k[i] * nu);
+    }
     let mut ap = [[zero; 4]; 4];
     for i in 0..4 {
         for j in 0..4 {
@@ -174,10 +183,13 @@ pub(crate) fn step_pair<L: Lanes>(
             aph[i] = aph[i] + ap[i][c] * h[c];
         }
     }
-    let kr: [L; 4] = k.map(|v| zero + v * r);
-    let sum = |i: usize, j: usize| {
-        (ap[i][j] - (zero + aph[i] * k[j])) + (zero + kr[i] * k[j])
-    };
+    let kr = [
+        zero + k[0] * r,
+        zero + k[1] * r,
+        zero + k[2] * r,
+        zero + k[3] * r,
+    ];
+    let sum = |i: usize, j: usize| (ap[i][j] - (zero + aph[i] * k[j])) + (zero + kr[i] * k[j]);
     let mut cov = [[zero; 4]; 4];
     for i in 0..4 {
         for j in i..4 {
@@ -186,10 +198,7 @@ pub(crate) fn step_pair<L: Lanes>(
             cov[j][i] = v;
         }
     }
-    let mut fin = nis * zero + s * zero;
-    for v in &mean {
-        fin = fin + *v * zero;
-    }
+    let fin = (nis * zero + s * zero) + z4(mean);
     ok = ok & fin.eq(zero) & spd(&cov);
     if !ok.all() {
         return None;

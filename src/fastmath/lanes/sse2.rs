@@ -14,8 +14,8 @@
 
 use std::arch::x86_64::{
     __m128d, _mm_add_pd, _mm_and_pd, _mm_andnot_pd, _mm_cmpeq_pd, _mm_cmple_pd, _mm_cmplt_pd,
-    _mm_cvtsd_f64, _mm_div_pd, _mm_movemask_pd, _mm_mul_pd, _mm_or_pd, _mm_set1_pd,
-    _mm_setr_pd, _mm_sqrt_pd, _mm_storeh_pd, _mm_storel_pd, _mm_sub_pd, _mm_unpackhi_pd, _mm_xor_pd,
+    _mm_cvtsd_f64, _mm_div_pd, _mm_movemask_pd, _mm_mul_pd, _mm_or_pd, _mm_set1_pd, _mm_setr_pd,
+    _mm_sqrt_pd, _mm_storeh_pd, _mm_storel_pd, _mm_sub_pd, _mm_unpackhi_pd, _mm_xor_pd,
 };
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Not, Sub};
 
@@ -94,7 +94,12 @@ impl Lanes for F2Sse2 {
     #[inline(always)]
     fn to_array(self) -> [f64; 2] {
         // SAFETY: module docs.
-        unsafe { [_mm_cvtsd_f64(self.0), _mm_cvtsd_f64(_mm_unpackhi_pd(self.0, self.0))] }
+        unsafe {
+            [
+                _mm_cvtsd_f64(self.0),
+                _mm_cvtsd_f64(_mm_unpackhi_pd(self.0, self.0)),
+            ]
+        }
     }
     #[inline(always)]
     fn store(self, lane0: &mut f64, lane1: &mut f64) {

@@ -4,9 +4,9 @@
 use super::*;
 use crate::fastmath::lanes::{Best, F2};
 use crate::sensor::SensorPose;
+use crate::tracking::Ekf;
 use crate::tracking::filter::Filter;
 use crate::tracking::state::{StateMatrix, StateVector};
-use crate::tracking::Ekf;
 use nalgebra::Vector2;
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
@@ -26,11 +26,19 @@ fn scalar(
 }
 
 fn state_bits(g: &GaussianState) -> Vec<u64> {
-    g.mean.iter().chain(g.cov.iter()).map(|v| v.to_bits()).collect()
+    g.mean
+        .iter()
+        .chain(g.cov.iter())
+        .map(|v| v.to_bits())
+        .collect()
 }
 
 fn innovation_bits(i: &Innovation<1>) -> [u64; 3] {
-    [i.value[0].to_bits(), i.cov[(0, 0)].to_bits(), i.nis.to_bits()]
+    [
+        i.value[0].to_bits(),
+        i.cov[(0, 0)].to_bits(),
+        i.nis.to_bits(),
+    ]
 }
 
 /// One case through the kernel in lanes `L` and through the scalar steps; panics on any
@@ -130,12 +138,19 @@ fn mean(rng: &mut StdRng, m: &LineArrayModel, dt: f64) -> StateVector {
         1 => StateVector::new(m.sensor.x, m.sensor.y, 0.0, 0.0),
         2 => at(m.sensor),
         3 => at(m.sensor + Vector2::new(rng.random_range(-1e9..1e9), 1e9)),
-        _ => at(m.sensor
-            + Vector2::new(rng.random_range(-2e4..2e4), rng.random_range(-2e4..2e4))),
+        _ => at(m.sensor + Vector2::new(rng.random_range(-2e4..2e4), rng.random_range(-2e4..2e4))),
     }
 }
 
-fn random_case(rng: &mut StdRng) -> ([GaussianState; 2], NearlyConstantVelocity, f64, f64, LineArrayModel) {
+fn random_case(
+    rng: &mut StdRng,
+) -> (
+    [GaussianState; 2],
+    NearlyConstantVelocity,
+    f64,
+    f64,
+    LineArrayModel,
+) {
     let m = model(rng);
     let dt = [0.0, 0.0, 1.0, 60.0, rng.random_range(0.0..200.0)][rng.random_range(0..5)];
     let q = [0.0, 1e-6, 1e-3][rng.random_range(0..3)];
@@ -191,7 +206,10 @@ fn run_cases<L: Lanes>() {
         // mirror pair of the two-hypothesis tracker).
         check::<L>([states[0], states[0]], &motion, dt, z, &m);
         check::<L>(
-            [states[1], crate::tracking::ambiguity::mirror_state(&states[1])],
+            [
+                states[1],
+                crate::tracking::ambiguity::mirror_state(&states[1]),
+            ],
             &motion,
             dt,
             z,
