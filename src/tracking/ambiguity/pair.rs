@@ -60,7 +60,7 @@ pub(super) fn run_pair_with<F: Filter>(
     let mut log_w = [log_w[0], log_w[0]];
     let mut innovations: [Option<Innovation<1>>; 2] = [None, None];
     let t0 = obs[0].t_s;
-    out.push(point(&frame, t0, &states, &log_w, &innovations));
+    out.push(mirror_point(&frame, t0, &states, &log_w, &innovations));
     let mut t = t0;
     let mut mirrored = mirror;
     for (k, o) in obs.iter().enumerate().skip(1) {
@@ -134,7 +134,13 @@ pub(super) fn run_pair_with<F: Filter>(
             return Err(fail(k, o.t_s, e));
         }
         t = o.t_s;
-        out.push(point(&frame, t, &states, &log_w, &innovations));
+        // `mirrored` still holds after the step: it took the shortcut, so the pair is the
+        // exact mirror of a finite state with equal log-weights.
+        out.push(if mirrored {
+            mirror_point(&frame, t, &states, &log_w, &innovations)
+        } else {
+            point(&frame, t, &states, &log_w, &innovations)
+        });
     }
     Ok(())
 }
@@ -192,7 +198,7 @@ pub(crate) fn point(
         // Equal log-weights (an exactly mirrored pair) give `1 / (1 + e^0) = 1/2` exactly,
         // without the call.
         (true, true) if lp == ls => 0.5,
-        (true, true) => 1.0 / (1.0 + (lp - ls).exp()),
+        (true, true) => p_of_difference(lp - ls),
         (true, false) => 0.0,
         _ => 1.0,
     };
@@ -206,6 +212,68 @@ pub(crate) fn point(
         p_starboard,
         innovations[likelier],
     )
+}
+
+/// `1 / (1 + e^d)`, without the call where its value is known: for `d > 710`, `e^d`
+/// overflows to `+inf` (`ln f64::MAX = 709.78`) and the quotient is `+0`; for `d < -40`,
+/// `e^d < 4.3e-18 < 2^-53`, so `1 + e^d` rounds to `1` and the quotient is `1` (the same
+/// bits as with the call; a NaN `d` fails both tests and takes the call). After a turn
+/// the side's log-likelihood ratio passes 700 within a few samples, where `exp` takes
+/// its slow overflow path.
+#[inline(always)]
+pub(super) fn p_of_difference(d: f64) -> f64 {
+    if d > 710.0 {
+        0.0
+    } else if d < -40.0 {
+        1.0
+    } else {
+        1.0 / (1.0 + d.exp())
+    }
+}
+
+/// [`point`] of an exactly mirrored pair (`states[1]` is `mirror_state(&states[0])`, both
+/// finite, with equal log-weights): `p = 1/2` and the merge of [`merge_mirror`], the same
+/// bits; any other pair goes to [`point`].
+#[inline(always)]
+fn mirror_point(
+    frame: &AxisFrame,
+    t_s: f64,
+    states: &[GaussianState; 2],
+    log_w: &[f64; 2],
+    innovations: &[Option<Innovation<1>>; 2],
+) -> SidePoint {
+    if !(log_w[0].is_finite() && log_w[0] == log_w[1]) {
+        return point(frame, t_s, states, log_w, innovations);
+    }
+    let merged = merge_mirror(&states[0]);
+    SidePoint::in_frame(frame, t_s, &merged, *states, 0.5, innovations[0])
+}
+
+/// [`merge_pair`] with weights `[1/2, 1/2]` of a finite state `g` and its mirror, with half
+/// the products: in the mirror `m_1 = D m_0`, `P_1 = D P_0 D`, `D = diag(1, -1, 1, -1)`,
+/// so every term of the starboard state is the exact sign flip `s_i s_j` of the port one
+/// (`x (-1)` and `-x` are exact, and rounding is symmetric in the sign): `m_i = (0 + a_i)
+/// + s_i a_i`, `a_i = m_0i / 2`, whence `m_i = +0` for the odd (`y`, `v_y`) entries and
+/// `d_1 = D d_0` exactly, and `P_ij = (0 + t_ij) + s_i s_j t_ij`, `t_ij = (P_0ij + d_0i
+/// d_0j) / 2`: the general merge's operations with the second term's value taken from the
+/// first (tested bit for bit, signed zeros and overflows included).
+#[inline(always)]
+pub(crate) fn merge_mirror(g: &GaussianState) -> GaussianState {
+    let flip = |odd: bool, v: f64| if odd { -v } else { v };
+    let mut mean = StateVector::zeros();
+    for i in 0..4 {
+        let a = g.mean[i] * 0.5;
+        mean[i] = (0.0 + a) + flip(i % 2 == 1, a);
+    }
+    let d = g.mean - mean;
+    let mut cov = StateMatrix::zeros();
+    for j in 0..4 {
+        for i in 0..4 {
+            let t = (g.cov[(i, j)] + d[i] * d[j]) * 0.5;
+            cov[(i, j)] = (0.0 + t) + flip((i + j) % 2 == 1, t);
+        }
+    }
+    GaussianState { mean, cov }
 }
 
 /// [`super::merge`] of two weighted states, `m = sum w_s m_s`, `P = sum w_s (P_s + (m_s -

@@ -373,5 +373,39 @@ fn the_pairs_merge_gives_the_general_merges_bits() {
             let pair = pair::merge_pair(w, &[a, b]);
             assert_eq!(to_bits(&general), to_bits(&pair), "case {k} weights {w:?}");
         }
+        // The mirror's half-cost merge, on states whose terms overflow too.
+        let mut big = a;
+        big.mean[k % 4] = 1e200 * if k % 2 == 0 { 1.0 } else { -1.0 };
+        big.cov[(k % 4, (k / 4) % 4)] = f64::MAX;
+        for g in [a, b, big] {
+            let w = [0.5, 0.5];
+            let general = merge(&[(0.5, &g), (0.5, &mirror_state(&g))]);
+            let pair = pair::merge_pair(w, &[g, mirror_state(&g)]);
+            let half = pair::merge_mirror(&g);
+            assert_eq!(to_bits(&general), to_bits(&half), "mirror case {k}");
+            assert_eq!(to_bits(&pair), to_bits(&half), "mirror case {k}");
+        }
     }
+}
+
+/// The side's probability without the call where its value is known is the value with it.
+#[test]
+fn the_probabilitys_shortcuts_are_its_bits() {
+    let mut d = vec![
+        0.0, -0.0, 40.0, -40.0, 709.7, 709.8, 710.0, -745.0, -746.0, 1e308,
+    ];
+    d.extend([f64::INFINITY, f64::NEG_INFINITY, f64::MAX, -f64::MAX]);
+    for k in 0..200_000 {
+        let x = (k as f64 - 100_000.0) * 0.011;
+        d.extend([x, x * 1e3]);
+    }
+    for x in d {
+        let want = 1.0 / (1.0 + x.exp());
+        assert_eq!(
+            pair::p_of_difference(x).to_bits(),
+            want.to_bits(),
+            "d = {x}"
+        );
+    }
+    assert!(pair::p_of_difference(f64::NAN).is_nan());
 }
