@@ -55,8 +55,8 @@ impl Filter for Ekf {
         true
     }
 
-    /// The two-lane kernel of [`super::ekf_pair`] (SSE2 lanes on x86-64, in AVX encoding where
-    /// the processor has it; portable lanes elsewhere).
+    /// The two-lane kernel of `src/tracking/ekf_pair.rs` (SSE2 lanes on x86-64, in AVX
+    /// encoding where the processor has it; portable lanes elsewhere).
     #[inline]
     fn step_cone_pair(
         &self,

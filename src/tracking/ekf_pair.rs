@@ -38,6 +38,9 @@
 //! [`Filter::predict`](super::Filter::predict) and [`Filter::update`](super::Filter::update),
 //! with both lane implementations).
 
+// The index loops follow the scalar code's (and its order of operations) entry by entry.
+#![allow(clippy::needless_range_loop)]
+
 use nalgebra::{Matrix1, Vector1};
 
 #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]

@@ -85,9 +85,12 @@ fn check_ops<L: Lanes>() {
             assert_eq!(bit(x.le(y)), p <= q);
             assert_eq!(bit(x.gt(y)), p > q);
             assert_eq!(bit(x.eq(y)), p == q);
-            assert_eq!(bit(!x.lt(y)), !(p < q));
+            assert_eq!(
+                bit(!x.lt(y)),
+                p.partial_cmp(&q) != Some(std::cmp::Ordering::Less)
+            );
             assert_eq!(bit(x.lt(y) & x.eq(y)), p < q && p == q);
-            assert_eq!(bit(x.lt(y) | x.eq(y)), p < q || p == q);
+            assert_eq!(bit(x.lt(y) | x.eq(y)), p <= q);
             let sel = L::select(x.lt(y), x, y);
             assert!(same(lane(sel), if p < q { p } else { q }));
             assert!(same(lane(L::splat(p)), p) && same(x.to_array()[l], p));

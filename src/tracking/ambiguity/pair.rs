@@ -250,13 +250,18 @@ fn mirror_point(
 }
 
 /// [`merge_pair`] with weights `[1/2, 1/2]` of a finite state `g` and its mirror, with half
-/// the products: in the mirror `m_1 = D m_0`, `P_1 = D P_0 D`, `D = diag(1, -1, 1, -1)`,
+/// the products. In the mirror `m_1 = D m_0`, `P_1 = D P_0 D`, `D = diag(1, -1, 1, -1)`,
 /// so every term of the starboard state is the exact sign flip `s_i s_j` of the port one
-/// (`x (-1)` and `-x` are exact, and rounding is symmetric in the sign): `m_i = (0 + a_i)
-/// + s_i a_i`, `a_i = m_0i / 2`, whence `m_i = +0` for the odd (`y`, `v_y`) entries and
-/// `d_1 = D d_0` exactly, and `P_ij = (0 + t_ij) + s_i s_j t_ij`, `t_ij = (P_0ij + d_0i
-/// d_0j) / 2`: the general merge's operations with the second term's value taken from the
-/// first (tested bit for bit, signed zeros and overflows included).
+/// (`x (-1)` and `-x` are exact, and rounding is symmetric in the sign):
+///
+/// ```text
+/// m_i = (0 + a_i) + s_i a_i,                a_i = m_0i / 2
+/// P_ij = (0 + t_ij) + s_i s_j t_ij,         t_ij = (P_0ij + d_0i d_0j) / 2
+/// ```
+///
+/// (`m_i = +0` for the odd entries `y`, `v_y`, whence `d_1 = D d_0` exactly): the general
+/// merge's operations with the second term's value taken from the first (tested bit for
+/// bit, signed zeros and overflows included).
 #[inline(always)]
 pub(crate) fn merge_mirror(g: &GaussianState) -> GaussianState {
     let flip = |odd: bool, v: f64| if odd { -v } else { v };
