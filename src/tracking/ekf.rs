@@ -5,7 +5,9 @@ use nalgebra::SVector;
 use crate::error::{Error, Result};
 
 use super::filter::{Filter, Innovation, Update};
+use super::line_array::LineArrayModel;
 use super::models::{MeasurementModel, MotionModel};
+use super::ncv::NearlyConstantVelocity;
 use super::state::{GaussianState, all_finite, check_spd, cholesky, mul, mul_t, symmetrise};
 
 /// The extended Kalman filter (Jazwinski 1970; Bar-Shalom, Li & Kirubarajan 2001,
@@ -51,6 +53,20 @@ impl Filter for Ekf {
     /// True: see [`Filter::mirror_exact`].
     fn mirror_exact(&self) -> bool {
         true
+    }
+
+    /// The two-lane kernel of `src/tracking/ekf_pair.rs` (SSE2 lanes on x86-64, in AVX
+    /// encoding where the processor has it; portable lanes elsewhere).
+    #[inline]
+    fn step_cone_pair(
+        &self,
+        states: &mut [GaussianState; 2],
+        motion: &NearlyConstantVelocity,
+        dt: f64,
+        z: f64,
+        model: &LineArrayModel,
+    ) -> Option<[Innovation<1>; 2]> {
+        super::ekf_pair::step_pair_best(states, motion, dt, z, model)
     }
 
     #[inline]
