@@ -92,6 +92,32 @@ pub fn atan2(y: f64, x: f64) -> f64 {
     if y.is_sign_negative() { -a } else { a }
 }
 
+/// Awkward arguments for the tests of [`atan2`] and its batch and lane forms: signed zeros,
+/// +-1, either side of the `tan(pi/12)` cut, the smallest normal and subnormals, the largest
+/// finite value, infinities, NaN and two ordinary magnitudes.
+#[cfg(test)]
+pub(crate) fn atan2_specials() -> [f64; 16] {
+    let t12 = 0.267_949_192_431_122_7f64;
+    [
+        0.0,
+        -0.0,
+        1.0,
+        -1.0,
+        t12,
+        f64::from_bits(t12.to_bits() + 1),
+        f64::from_bits(t12.to_bits() - 1),
+        f64::MIN_POSITIVE,
+        5e-324,
+        -5e-324,
+        f64::MAX,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NAN,
+        1e300,
+        -3.5,
+    ]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -188,25 +188,7 @@ mod tests {
             ys.push(r * ang.sin());
             xs.push(r * ang.cos());
         }
-        let t12 = 0.267_949_192_431_122_7f64;
-        let specials = [
-            0.0,
-            -0.0,
-            1.0,
-            -1.0,
-            t12,
-            f64::from_bits(t12.to_bits() + 1),
-            f64::from_bits(t12.to_bits() - 1),
-            f64::MIN_POSITIVE,
-            5e-324,
-            -5e-324,
-            f64::MAX,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::NAN,
-            1e300,
-            -3.5,
-        ];
+        let specials = crate::fastmath::atan2_specials();
         for &a in &specials {
             for &b in &specials {
                 ys.push(a);

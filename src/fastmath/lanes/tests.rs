@@ -5,27 +5,8 @@ use super::*;
 /// Awkward `f64`s: signed zeros, subnormals, infinities, NaN, values either side of the
 /// atan2 branch points, and random bit patterns and magnitudes.
 fn values() -> Vec<f64> {
-    let t12 = 0.267_949_192_431_122_7f64;
-    let mut v = vec![
-        0.0,
-        -0.0,
-        1.0,
-        -1.0,
-        t12,
-        f64::from_bits(t12.to_bits() + 1),
-        f64::from_bits(t12.to_bits() - 1),
-        f64::MIN_POSITIVE,
-        5e-324,
-        -5e-324,
-        f64::MAX,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::NAN,
-        1e300,
-        -3.5,
-        1e-150,
-        1e150,
-    ];
+    let mut v = crate::fastmath::atan2_specials().to_vec();
+    v.extend([1e-150, 1e150]);
     let mut s: u64 = 0x2545_f491_4f6c_dd1d;
     let mut next = || {
         s ^= s << 13;

@@ -13,7 +13,7 @@ use super::{ConePair, ConeStudy, ConeStudySpec};
 use crate::engagement::Engagement;
 use crate::engagement::line_array::CONE_FILTERS;
 use crate::error::{Error, Result};
-use crate::montecarlo::output::{contiguous_runs, parse_study, study_text};
+use crate::montecarlo::output::{ShardHeader, merge_common, parse_study, study_text};
 use crate::montecarlo::{FixedSum, PairedAccum};
 use crate::scenario::Scenario;
 use crate::sensor::ArrayPoseModel;
@@ -328,49 +328,19 @@ pub fn merge_cone_dirs(dirs: &[PathBuf]) -> Result<(ConeStudy, Scenario)> {
     for d in dirs {
         files.push(read_cone_study(d)?);
     }
-    let Some(((first, first_path), rest)) = files.split_first() else {
-        return Err(Error::invalid(
-            "command line",
-            "DIR",
-            "merge needs at least one study directory",
-        ));
-    };
-    let name0 = first_path.display().to_string();
-    let scen0 = first.scenario.to_toml();
-    for (f, p) in rest {
-        let name = p.display().to_string();
-        let differ = |what: &str| {
-            Error::invalid(
-                &name,
-                what,
-                format!("differs from {name0}: studies of different {what}s cannot be merged"),
-            )
-        };
-        if f.scenario.to_toml() != scen0 {
-            return Err(differ("scenario"));
-        }
-        if f.seed != first.seed {
-            return Err(differ("seed"));
-        }
-        if f.filters != first.filters || f.models != first.models {
-            return Err(differ("filter/model list"));
-        }
-        if f.crate_version != first.crate_version {
-            return Err(differ("crate_version"));
-        }
-    }
-    for (f, p) in &files {
-        f.spec(&p.display().to_string())?;
-    }
-    let ranges = files
-        .iter()
-        .map(|(f, p)| (f.run_start, f.run_end, p.display().to_string()))
-        .collect();
-    let runs = contiguous_runs(ranges)?;
-    let mut scenario = first.scenario.clone();
-    scenario.source.name = name0.clone();
-    scenario.validate()?;
-    let e = Engagement::from_scenario(&scenario)?;
+    let (runs, name0, scenario, e) = merge_common(
+        &files,
+        |f: &ConeStudyFile| ShardHeader {
+            scenario: &f.scenario,
+            seed: f.seed,
+            crate_version: &f.crate_version,
+            runs: (f.run_start, f.run_end),
+        },
+        |a, b| a.filters == b.filters && a.models == b.models,
+        "filter/model list",
+        |f, name| f.spec(name).map(|_| ()),
+    )?;
+    let (first, rest) = (&files[0].0, &files[1..]);
     e.line_array_setup()?;
     super::run::check_sums_fit(e.loss.threshold_m, runs.end - runs.start)?;
     let mut total = first.study(&name0, &e)?;

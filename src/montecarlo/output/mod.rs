@@ -8,7 +8,7 @@
 mod read;
 mod write;
 
-pub(crate) use self::read::{contiguous_runs, parse_study, study_text};
+pub(crate) use self::read::{ShardHeader, merge_common, parse_study, study_text};
 pub use self::read::{merge_dirs, read_study};
 pub use self::write::{
     PER_STEP_COLUMNS, SUMMARY_COLUMNS, p_value, prepare_out_dir, summary_table, write_study,

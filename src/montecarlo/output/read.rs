@@ -8,6 +8,7 @@ use super::{StudyFile, StudyReport};
 use crate::engagement::Engagement;
 use crate::error::{Error, Result};
 use crate::montecarlo::StudyAccum;
+use crate::scenario::Scenario;
 
 /// Reads a study directory's `study.toml`: a bearing study's (a line-array study's is
 /// refused, naming its `study` field: [`crate::montecarlo::cones::read_cone_study`] reads
@@ -75,14 +76,29 @@ pub(crate) fn contiguous_runs(mut ranges: Vec<(u64, u64, String)>) -> Result<Ran
     }
 }
 
-/// Merges shard directories into the report the unsharded study gives. The studies must
-/// share scenario, seed, filters, sensors and crate version, and their run ranges must not
-/// overlap and must together be contiguous.
-pub fn merge_dirs(dirs: &[PathBuf]) -> Result<(StudyReport, Engagement)> {
-    let mut files = Vec::new();
-    for d in dirs {
-        files.push(read_study(d)?);
-    }
+/// What the merges compare of a shard's `study.toml`.
+pub(crate) struct ShardHeader<'a> {
+    pub(crate) scenario: &'a Scenario,
+    pub(crate) seed: u64,
+    pub(crate) crate_version: &'a str,
+    /// `(run_start, run_end)`.
+    pub(crate) runs: (u64, u64),
+}
+
+/// The checks every merge makes of its shards `(file, directory)`: at least one; each later
+/// one's scenario, seed, lists (`same_lists`, named `lists` in the error) and crate
+/// version those of the first (in that order; an [`Error::Invalid`] naming the later
+/// directory and the field otherwise); then `check` of each file (with its directory's
+/// name); then run ranges contiguous ([`contiguous_runs`]).
+/// Returns the merged run range, the first directory's name, its scenario (named after
+/// it, validated) and the engagement of that scenario.
+pub(crate) fn merge_common<F>(
+    files: &[(F, PathBuf)],
+    header: impl Fn(&F) -> ShardHeader<'_>,
+    same_lists: impl Fn(&F, &F) -> bool,
+    lists: &str,
+    check: impl Fn(&F, &str) -> Result<()>,
+) -> Result<(Range<u64>, String, Scenario, Engagement)> {
     let Some(((first, first_path), rest)) = files.split_first() else {
         return Err(Error::invalid(
             "command line",
@@ -91,7 +107,8 @@ pub fn merge_dirs(dirs: &[PathBuf]) -> Result<(StudyReport, Engagement)> {
         ));
     };
     let name0 = first_path.display().to_string();
-    let scen0 = first.scenario.to_toml();
+    let h0 = header(first);
+    let scen0 = h0.scenario.to_toml();
     for (f, p) in rest {
         let name = p.display().to_string();
         let differ = |what: &str| {
@@ -101,28 +118,59 @@ pub fn merge_dirs(dirs: &[PathBuf]) -> Result<(StudyReport, Engagement)> {
                 format!("differs from {name0}: studies of different {what}s cannot be merged"),
             )
         };
-        if f.scenario.to_toml() != scen0 {
+        let h = header(f);
+        if h.scenario.to_toml() != scen0 {
             return Err(differ("scenario"));
         }
-        if f.seed != first.seed {
+        if h.seed != h0.seed {
             return Err(differ("seed"));
         }
-        if f.filters != first.filters || f.sensors != first.sensors || f.plan != first.plan {
-            return Err(differ("filter/sensor list"));
+        if !same_lists(f, first) {
+            return Err(differ(lists));
         }
-        if f.crate_version != first.crate_version {
+        if h.crate_version != h0.crate_version {
             return Err(differ("crate_version"));
         }
     }
+    for (f, p) in files {
+        check(f, &p.display().to_string())?;
+    }
     let ranges: Vec<(u64, u64, String)> = files
         .iter()
-        .map(|(f, p)| (f.run_start, f.run_end, p.display().to_string()))
+        .map(|(f, p)| {
+            let (a, b) = header(f).runs;
+            (a, b, p.display().to_string())
+        })
         .collect();
     let runs = contiguous_runs(ranges)?;
-    let mut scenario = first.scenario.clone();
+    let mut scenario = h0.scenario.clone();
     scenario.source.name = name0.clone();
     scenario.validate()?;
     let e = Engagement::from_scenario(&scenario)?;
+    Ok((runs, name0, scenario, e))
+}
+
+/// Merges shard directories into the report the unsharded study gives. The studies must
+/// share scenario, seed, filters, sensors and crate version, and their run ranges must not
+/// overlap and must together be contiguous.
+pub fn merge_dirs(dirs: &[PathBuf]) -> Result<(StudyReport, Engagement)> {
+    let mut files = Vec::new();
+    for d in dirs {
+        files.push(read_study(d)?);
+    }
+    let (runs, name0, scenario, e) = merge_common(
+        &files,
+        |f: &StudyFile| ShardHeader {
+            scenario: &f.scenario,
+            seed: f.seed,
+            crate_version: &f.crate_version,
+            runs: (f.run_start, f.run_end),
+        },
+        |a, b| a.filters == b.filters && a.sensors == b.sensors && a.plan == b.plan,
+        "filter/sensor list",
+        |_, _| Ok(()),
+    )?;
+    let first = &files[0].0;
     let mut spec = first.spec(&name0)?;
     spec.runs = runs;
     let mut total = StudyAccum::new(spec.pairs().len(), e.samples());
