@@ -55,6 +55,29 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     }
 }
 
+/// `sqrt 3`, of [`atan2`]'s reduction (shared with its batch and lane forms).
+pub(crate) const ATAN_SQRT3: f64 = 1.732_050_807_568_877_2;
+
+/// `tan(pi/12)`, where [`atan2`]'s reduction starts (shared with its batch and lane forms).
+pub(crate) const ATAN_TAN_PI_12: f64 = 0.267_949_192_431_122_7;
+
+/// The coefficients of [`atan2`]'s Horner chain in `u^2`, in the order it uses them: `1/25`,
+/// then `(-1)^k / (2k + 1)` for `k = 11` down to `0` (shared with its batch and lane forms,
+/// which must use the same values in the same order).
+pub(crate) const ATAN_HORNER: [f64; 13] = atan_horner();
+
+const fn atan_horner() -> [f64; 13] {
+    let mut c = [1.0 / 25.0; 13];
+    let mut i = 1;
+    while i < 13 {
+        let k = 12 - i;
+        let v = 1.0 / (2 * k + 1) as f64;
+        c[i] = if k % 2 == 0 { v } else { -v };
+        i += 1;
+    }
+    c
+}
+
 /// `atan2(y, x)` in (-pi, pi]: octant reduction to `t = min(|x|, |y|) / max(|x|, |y|)` in
 /// [0, 1], then `atan t = pi/6 + atan((sqrt 3 t - 1) / (sqrt 3 + t))` for
 /// `t > tan(pi/12)`, leaving `|u| <= 2 - sqrt 3 = 0.268`, where the Taylor series through
@@ -66,21 +89,18 @@ pub fn atan2(y: f64, x: f64) -> f64 {
     if !(ax < f64::INFINITY && ay < f64::INFINITY) || (ax == 0.0 && ay == 0.0) {
         return y.atan2(x);
     }
-    const SQRT3: f64 = 1.732_050_807_568_877_2;
-    const TAN_PI_12: f64 = 0.267_949_192_431_122_7;
     let swap = ay > ax;
     let t = if swap { ax / ay } else { ay / ax };
-    let (u, base) = if t > TAN_PI_12 {
-        ((t * SQRT3 - 1.0) / (t + SQRT3), FRAC_PI_6)
+    let (u, base) = if t > ATAN_TAN_PI_12 {
+        ((t * ATAN_SQRT3 - 1.0) / (t + ATAN_SQRT3), FRAC_PI_6)
     } else {
         (t, 0.0)
     };
     let u2 = u * u;
     // atan u = u (1 - u^2/3 + u^4/5 - ... + u^24/25), Horner in u^2.
-    let mut p = 1.0 / 25.0;
-    for k in (0..12).rev() {
-        let c = 1.0 / (2 * k + 1) as f64;
-        p = if k % 2 == 0 { c } else { -c } + u2 * p;
+    let mut p = ATAN_HORNER[0];
+    for &c in &ATAN_HORNER[1..] {
+        p = c + u2 * p;
     }
     let mut a = base + u * p;
     if swap {

@@ -90,6 +90,7 @@ unsafe fn atan2_x4(
     y: std::arch::x86_64::__m256d,
     x: std::arch::x86_64::__m256d,
 ) -> std::arch::x86_64::__m256d {
+    use super::{ATAN_HORNER, ATAN_SQRT3 as SQRT3, ATAN_TAN_PI_12 as TAN_PI_12};
     use std::arch::x86_64::{
         _CMP_EQ_OQ, _CMP_GT_OQ, _CMP_LT_OQ, _mm256_add_pd, _mm256_and_pd, _mm256_andnot_pd,
         _mm256_blendv_pd, _mm256_cmp_pd, _mm256_div_pd, _mm256_movemask_pd, _mm256_mul_pd,
@@ -97,8 +98,6 @@ unsafe fn atan2_x4(
         _mm256_xor_pd,
     };
     use std::f64::consts::{FRAC_PI_2, FRAC_PI_6, PI};
-    const SQRT3: f64 = 1.732_050_807_568_877_2;
-    const TAN_PI_12: f64 = 0.267_949_192_431_122_7;
     let sign = _mm256_set1_pd(-0.0);
     let zero = _mm256_setzero_pd();
     let ax = _mm256_andnot_pd(sign, x);
@@ -134,11 +133,9 @@ unsafe fn atan2_x4(
     let base = _mm256_and_pd(big, _mm256_set1_pd(FRAC_PI_6));
     let u2 = _mm256_mul_pd(u, u);
     // The scalar's Horner chain: p = 1/25, then p = (+/-1/(2k+1)) + u^2 p for k = 11..0.
-    let mut p = _mm256_set1_pd(1.0 / 25.0);
-    for k in (0..12).rev() {
-        let c = 1.0 / (2 * k + 1) as f64;
-        let c = _mm256_set1_pd(if k % 2 == 0 { c } else { -c });
-        p = _mm256_add_pd(c, _mm256_mul_pd(u2, p));
+    let mut p = _mm256_set1_pd(ATAN_HORNER[0]);
+    for &c in &ATAN_HORNER[1..] {
+        p = _mm256_add_pd(_mm256_set1_pd(c), _mm256_mul_pd(u2, p));
     }
     let mut a = _mm256_add_pd(base, _mm256_mul_pd(u, p));
     a = _mm256_blendv_pd(a, _mm256_sub_pd(_mm256_set1_pd(FRAC_PI_2), a), swap);

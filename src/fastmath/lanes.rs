@@ -201,8 +201,7 @@ pub type Best = F2;
 /// it.
 #[inline(always)]
 pub fn atan2_lanes<L: Lanes>(y: L, x: L) -> L {
-    const SQRT3: f64 = 1.732_050_807_568_877_2;
-    const TAN_PI_12: f64 = 0.267_949_192_431_122_7;
+    use super::{ATAN_HORNER, ATAN_SQRT3 as SQRT3, ATAN_TAN_PI_12 as TAN_PI_12};
     let zero = L::splat(0.0);
     let (ax, ay) = (x.abs(), y.abs());
     let inf = L::splat(f64::INFINITY);
@@ -214,10 +213,9 @@ pub fn atan2_lanes<L: Lanes>(y: L, x: L) -> L {
     let u = L::select(big, (t * s3 - L::splat(1.0)) / (t + s3), t);
     let base = L::select(big, L::splat(FRAC_PI_6), zero);
     let u2 = u * u;
-    let mut p = L::splat(1.0 / 25.0);
-    for k in (0..12).rev() {
-        let c = 1.0 / (2 * k + 1) as f64;
-        p = L::splat(if k % 2 == 0 { c } else { -c }) + u2 * p;
+    let mut p = L::splat(ATAN_HORNER[0]);
+    for &c in &ATAN_HORNER[1..] {
+        p = L::splat(c) + u2 * p;
     }
     let mut a = base + u * p;
     a = L::select(swap, L::splat(FRAC_PI_2) - a, a);

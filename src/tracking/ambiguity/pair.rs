@@ -60,7 +60,7 @@ pub(super) fn run_pair_with<F: Filter>(
     let mut log_w = [log_w[0], log_w[0]];
     let mut innovations: [Option<Innovation<1>>; 2] = [None, None];
     let t0 = obs[0].t_s;
-    out.push(mirror_point(&frame, t0, &states, &log_w, &innovations));
+    out.push(point_of(&frame, t0, &states, &log_w, &innovations, true));
     let mut t = t0;
     let mut mirrored = mirror;
     for (k, o) in obs.iter().enumerate().skip(1) {
@@ -91,14 +91,16 @@ pub(super) fn run_pair_with<F: Filter>(
             }
             _ => None,
         };
-        let mut i = 0;
-        if let Some(inn) = paired {
-            for (s, inn) in inn.iter().enumerate() {
-                log_w[s] += log_likelihood(inn);
-                innovations[s] = Some(*inn);
+        let mut i = match paired {
+            Some(inn) => {
+                for (s, inn) in inn.iter().enumerate() {
+                    log_w[s] += log_likelihood(inn);
+                    innovations[s] = Some(*inn);
+                }
+                2
             }
-            i = 2;
-        }
+            None => 0,
+        };
         while i < 2 {
             if !log_w[i].is_finite() {
                 i += 1;
@@ -136,11 +138,7 @@ pub(super) fn run_pair_with<F: Filter>(
         t = o.t_s;
         // `mirrored` still holds after the step: it took the shortcut, so the pair is the
         // exact mirror of a finite state with equal log-weights.
-        out.push(if mirrored {
-            mirror_point(&frame, t, &states, &log_w, &innovations)
-        } else {
-            point(&frame, t, &states, &log_w, &innovations)
-        });
+        out.push(point_of(&frame, t, &states, &log_w, &innovations, mirrored));
     }
     Ok(())
 }
@@ -192,6 +190,21 @@ pub(crate) fn point(
     log_w: &[f64; 2],
     innovations: &[Option<Innovation<1>>; 2],
 ) -> SidePoint {
+    point_of(frame, t_s, states, log_w, innovations, false)
+}
+
+/// [`point`]; with `mirror` (the caller knows `states[1]` is `mirror_state(&states[0])`),
+/// a pair with equal finite log-weights (`p = 1/2`) is merged by [`merge_mirror`], the
+/// same bits with half the products.
+#[inline(always)]
+fn point_of(
+    frame: &AxisFrame,
+    t_s: f64,
+    states: &[GaussianState; 2],
+    log_w: &[f64; 2],
+    innovations: &[Option<Innovation<1>>; 2],
+    mirror: bool,
+) -> SidePoint {
     // A side's log-weight is its one component's (`-inf` once it failed).
     let (lp, ls) = (log_w[0], log_w[1]);
     let p_starboard = match (lp.is_finite(), ls.is_finite()) {
@@ -202,7 +215,11 @@ pub(crate) fn point(
         (true, false) => 0.0,
         _ => 1.0,
     };
-    let merged = merge_pair([1.0 - p_starboard, p_starboard], states);
+    let merged = if mirror && lp.is_finite() && lp == ls {
+        merge_mirror(&states[0])
+    } else {
+        merge_pair([1.0 - p_starboard, p_starboard], states)
+    };
     let likelier = usize::from(p_starboard > 0.5);
     SidePoint::in_frame(
         frame,
@@ -229,24 +246,6 @@ pub(super) fn p_of_difference(d: f64) -> f64 {
     } else {
         1.0 / (1.0 + d.exp())
     }
-}
-
-/// [`point`] of an exactly mirrored pair (`states[1]` is `mirror_state(&states[0])`, both
-/// finite, with equal log-weights): `p = 1/2` and the merge of [`merge_mirror`], the same
-/// bits; any other pair goes to [`point`].
-#[inline(always)]
-fn mirror_point(
-    frame: &AxisFrame,
-    t_s: f64,
-    states: &[GaussianState; 2],
-    log_w: &[f64; 2],
-    innovations: &[Option<Innovation<1>>; 2],
-) -> SidePoint {
-    if !(log_w[0].is_finite() && log_w[0] == log_w[1]) {
-        return point(frame, t_s, states, log_w, innovations);
-    }
-    let merged = merge_mirror(&states[0]);
-    SidePoint::in_frame(frame, t_s, &merged, *states, 0.5, innovations[0])
 }
 
 /// [`merge_pair`] with weights `[1/2, 1/2]` of a finite state `g` and its mirror, with half
